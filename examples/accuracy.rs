@@ -1,23 +1,30 @@
 //! Accuracy benchmark of the estimator on simulated rides (not a timed test).
 //!
 //! `cargo run --release --example accuracy [-- MINUTES [SEEDS]]` simulates every scenario of
-//! `veloframe::sim` with a fixed set of seeds (default 15-minute rides, seeds 1–8), runs both
-//! methods on each ride and prints, per ride and side by side: orientation error, remaining
-//! accelerometer bias (max over axes, in g) and its relative reduction, time to the first
-//! orientation, and the status; then a summary per scenario with the bar each must meet.
+//! `veloframe::sim` with seeds 1..=SEEDS (default 15-minute rides, 8 seeds), runs both methods on
+//! each ride and prints one line per ride, then a summary per scenario and method: worst and
+//! median orientation error, rms error about bike x / y / z, coverage (share of rides whose error
+//! is within `orientation_bound_95_deg`), the worst error and remaining bias of `calibrated`
+//! rides, and the share of rides `calibrated`.
+//!
+//! Environment: `ONLY=a,b` limits the scenarios; `SETTINGS='{json}'` overrides estimator
+//! settings; `VERBOSE=1` prints every ride's reasons and events.
 
 use veloframe::estimate::{Estimate, Estimator, Method, Settings, Status};
 use veloframe::frame::{angle_between_deg, from_rows};
 use veloframe::sim::{simulate, Scenario, Truth};
 use veloframe::STANDARD_GRAVITY_MPS2;
 
+/// One ride's result for one method.
 struct Outcome {
-    orientation_error_deg: Option<f64>,
+    error_deg: Option<f64>,
+    /// Error rotation about bike x, y, z, deg.
+    error_axes_deg: Option<[f64; 3]>,
+    bound_deg: Option<f64>,
     remaining_bias_g: Option<f64>,
-    bias_reduction: Option<f64>,
-    time_to_orientation_s: Option<f64>,
     status: Status,
     handlebar: bool,
+    time_to_orientation_s: Option<f64>,
 }
 
 /// The accelerometer bias at the end of the ride (start + warm-up drift), sensor frame, m/s².
@@ -30,28 +37,33 @@ fn evaluate(est: &Estimate, truth: &Truth) -> Outcome {
     let true_rows = truth
         .rotation_after_remount_sf_to_bf
         .unwrap_or(truth.rotation_sf_to_bf);
-    let orientation_error_deg = match (
-        est.rotation_sf_to_bf.and_then(from_rows),
-        from_rows(true_rows),
-    ) {
-        (Some(e), Some(t)) => Some(angle_between_deg(&e, &t)),
-        _ => None,
-    };
+    let pair = est
+        .rotation_sf_to_bf
+        .and_then(from_rows)
+        .zip(from_rows(true_rows));
+    let error_deg = pair.map(|(e, t)| angle_between_deg(&e, &t));
+    // E = R_est·R_trueᵀ maps the true bike frame onto the estimated one: its rotation vector is
+    // the error about the bike axes.
+    let error_axes_deg = pair.map(|(e, t)| {
+        let v = (e * t.inverse()).scaled_axis();
+        [v.x, v.y, v.z].map(f64::to_degrees)
+    });
     let truth_bias = final_bias(truth);
-    let initial = truth_bias.iter().fold(0.0_f64, |m, b| m.max(b.abs()));
     let known = est.acc_bias_known.iter().all(|k| *k);
-    let remaining = known.then(|| {
+    let remaining_bias_g = known.then(|| {
         (0..3)
             .map(|i| (est.acc_bias_sf_mps2[i] - truth_bias[i]).abs())
             .fold(0.0, f64::max)
+            / STANDARD_GRAVITY_MPS2
     });
     Outcome {
-        orientation_error_deg,
-        remaining_bias_g: remaining.map(|r| r / STANDARD_GRAVITY_MPS2),
-        bias_reduction: remaining.map(|r| 1.0 - r / initial.max(1e-9)),
-        time_to_orientation_s: est.time_to_orientation_s,
+        error_deg,
+        error_axes_deg,
+        bound_deg: est.orientation_bound_95_deg,
+        remaining_bias_g,
         status: est.status,
         handlebar: est.turns_with_handlebar,
+        time_to_orientation_s: est.time_to_orientation_s,
     }
 }
 
@@ -71,20 +83,6 @@ fn short(status: Status) -> &'static str {
     }
 }
 
-/// The bar a scenario must meet with the default method: (max orientation error deg, max
-/// remaining bias g), or None when the ride must end not calibrated.
-fn bar(truth: &Truth) -> Option<(f64, f64)> {
-    if !truth.expected_calibratable {
-        return None;
-    }
-    match (truth.mount.as_str(), truth.mode.as_str()) {
-        // The bar for a handlebar phone is on the orientation only.
-        ("handlebar", _) => Some((3.0, f64::INFINITY)),
-        (_, "2d") => Some((1.0, 0.02)),
-        _ => Some((2.5, 0.02)),
-    }
-}
-
 /// Settings for a method: the defaults, overridden by the JSON in the `SETTINGS` environment
 /// variable (for experiments).
 fn settings_for(method: Method) -> Settings {
@@ -95,168 +93,206 @@ fn settings_for(method: Method) -> Settings {
     Settings { method, ..base }
 }
 
+fn run(method: Method, ride: &veloframe::sim::SimulatedRide) -> (Estimate, Outcome) {
+    let mut e = Estimator::new(settings_for(method)).expect("default settings are valid");
+    e.update_batch(&ride.samples);
+    let est = e.estimate();
+    if std::env::var_os("VERBOSE").is_some() {
+        eprintln!(
+            "  {method:?}: bound {:?} axes {:?} reasons {:?} events {:?} mount {:?}",
+            est.orientation_bound_95_deg,
+            est.orientation_bound_95_axes_deg,
+            est.reasons,
+            est.events,
+            e.mount_diagnostics(),
+        );
+    }
+    let outcome = evaluate(&est, &ride.truth);
+    (est, outcome)
+}
+
+fn cell(o: &Outcome) -> String {
+    let axes = o
+        .error_axes_deg
+        .map(|a| format!("{:+5.2} {:+5.2} {:+5.2}", a[0], a[1], a[2]));
+    format!(
+        "{} [{}] ±{} {} {} {:<6}{}",
+        fmt(o.error_deg, 2, 5),
+        axes.unwrap_or_else(|| format!("{:^17}", "–")),
+        fmt(o.bound_deg, 2, 5),
+        fmt(o.remaining_bias_g, 4, 6),
+        fmt(o.time_to_orientation_s, 0, 4),
+        short(o.status),
+        if o.handlebar { " hb" } else { "" }
+    )
+}
+
+/// The rides of one scenario for one method, with whether each is rigid and calibratable.
+struct Group<'a> {
+    name: &'a str,
+    method: Method,
+    rows: Vec<&'a Outcome>,
+    calibratable: bool,
+    handlebar_truth: bool,
+}
+
+fn median(mut v: Vec<f64>) -> Option<f64> {
+    if v.is_empty() {
+        return None;
+    }
+    v.sort_by(f64::total_cmp);
+    Some(v[v.len() / 2])
+}
+
+fn summary_line(g: &Group) -> String {
+    let errors: Vec<f64> = g.rows.iter().filter_map(|o| o.error_deg).collect();
+    let worst = errors
+        .iter()
+        .copied()
+        .fold(None, |m: Option<f64>, e| Some(m.map_or(e, |m| m.max(e))));
+    let rms = |k: usize| {
+        let v: Vec<f64> = g
+            .rows
+            .iter()
+            .filter_map(|o| o.error_axes_deg.map(|a| a[k]))
+            .collect();
+        (!v.is_empty()).then(|| (v.iter().map(|e| e * e).sum::<f64>() / v.len() as f64).sqrt())
+    };
+    let with_bound: Vec<&&Outcome> = g.rows.iter().filter(|o| o.error_deg.is_some()).collect();
+    let covered = with_bound
+        .iter()
+        .filter(|o| o.bound_deg.zip(o.error_deg).is_some_and(|(b, e)| e <= b))
+        .count();
+    let calibrated: Vec<&&Outcome> = g
+        .rows
+        .iter()
+        .filter(|o| o.status == Status::Calibrated)
+        .collect();
+    let worst_cal = calibrated
+        .iter()
+        .filter_map(|o| o.error_deg)
+        .fold(None, |m: Option<f64>, e| Some(m.map_or(e, |m| m.max(e))));
+    let worst_cal_bias = calibrated
+        .iter()
+        .filter_map(|o| o.remaining_bias_g)
+        .fold(None, |m: Option<f64>, e| Some(m.map_or(e, |m| m.max(e))));
+    let handlebar = g.rows.iter().filter(|o| o.handlebar).count();
+    format!(
+        "{:<16} {:<6} | {} {} | {} {} {} | {:>5} | {} {} | {:>5} | {:>5} | {}",
+        g.name,
+        format!("{:?}", g.method).to_lowercase(),
+        fmt(worst, 2, 6),
+        fmt(median(errors), 2, 6),
+        fmt(rms(0), 2, 5),
+        fmt(rms(1), 2, 5),
+        fmt(rms(2), 2, 5),
+        if with_bound.is_empty() {
+            "–".to_string()
+        } else {
+            format!("{}/{}", covered, with_bound.len())
+        },
+        fmt(worst_cal, 2, 6),
+        fmt(worst_cal_bias, 4, 7),
+        format!("{}/{}", calibrated.len(), g.rows.len()),
+        if g.handlebar_truth {
+            format!("{handlebar}/{}", g.rows.len())
+        } else {
+            format!("{handlebar}")
+        },
+        if g.calibratable {
+            "rigid"
+        } else {
+            "NOT calibratable"
+        }
+    )
+}
+
 fn main() {
     let args: Vec<String> = std::env::args().collect();
     let minutes: f64 = args.get(1).and_then(|a| a.parse().ok()).unwrap_or(15.0);
     let seeds: u64 = args.get(2).and_then(|a| a.parse().ok()).unwrap_or(8);
-    let duration_s = minutes * 60.0;
+    let only = std::env::var("ONLY").ok();
+    let names: Vec<&str> = Scenario::names()
+        .iter()
+        .copied()
+        .filter(|n| {
+            only.as_deref()
+                .is_none_or(|o| o.split(',').any(|x| x == *n))
+        })
+        .collect();
     println!(
         "veloframe accuracy benchmark: {} scenarios × seeds 1..={seeds} × {minutes} min, both methods",
-        Scenario::names().len()
+        names.len()
     );
-    println!(
-        "scenario         seed | robust: err° bias_g red% t_or st | paper: err° bias_g red% t_or st  | truth"
-    );
-    let mut summary = Vec::new();
-    let only = std::env::var("ONLY").ok();
-    for name in Scenario::names() {
-        if only
-            .as_deref()
-            .is_some_and(|o| !o.split(',').any(|x| x == *name))
-        {
-            continue;
-        }
+    println!("per ride: error° [about bike x y z] ±bound95 bias_g t_orient status");
+    let mut all: Vec<(&str, bool, bool, Outcome, Outcome)> = Vec::new();
+    for name in &names {
         let Some(scenario) = Scenario::named(name) else {
             continue;
         };
-        let mut rows: Vec<(Outcome, Outcome)> = Vec::new();
-        let mut truth_bar = None;
-        let mut calibratable = true;
         for seed in 1..=seeds {
-            let ride = simulate(&scenario, seed, duration_s);
-            let mut outcomes = Vec::new();
-            for method in [Method::Robust, Method::Paper] {
-                let mut e =
-                    Estimator::new(settings_for(method)).expect("default settings are valid");
-                e.update_batch(&ride.samples);
-                outcomes.push(evaluate(&e.estimate(), &ride.truth));
-            }
-            if std::env::var_os("VERBOSE").is_some() {
-                for method in [Method::Robust, Method::Paper] {
-                    let mut e =
-                        Estimator::new(settings_for(method)).expect("default settings are valid");
-                    e.update_batch(&ride.samples);
-                    let est = e.estimate();
-                    let truth_rows = ride
-                        .truth
-                        .rotation_after_remount_sf_to_bf
-                        .unwrap_or(ride.truth.rotation_sf_to_bf);
-                    let axis_err = |row: usize| {
-                        est.rotation_sf_to_bf.map(|r| {
-                            let a = veloframe::frame::vec3(r[row]);
-                            let b = veloframe::frame::vec3(truth_rows[row]);
-                            a.angle(&b).to_degrees()
-                        })
-                    };
-                    eprintln!(
-                        "  {method:?}: x err {:?} y err {:?} z err {:?} unc {:?} reasons {:?} events {:?} mount {:?} bias {:?} truth {:?}",
-                        axis_err(0),
-                        axis_err(1),
-                        axis_err(2),
-                        est.orientation_uncertainty_deg,
-                        est.reasons,
-                        est.events,
-                        e.mount_diagnostics(),
-                        est.acc_bias_sf_mps2,
-                        final_bias(&ride.truth)
-                    );
-                }
-            }
-            let paper = outcomes.pop().expect("two outcomes");
-            let robust = outcomes.pop().expect("two outcomes");
-            let cell = |o: &Outcome| {
-                format!(
-                    "{} {} {} {} {:<6}{}",
-                    fmt(o.orientation_error_deg, 2, 5),
-                    fmt(o.remaining_bias_g, 4, 6),
-                    fmt(o.bias_reduction.map(|r| 100.0 * r), 0, 4),
-                    fmt(o.time_to_orientation_s, 0, 4),
-                    short(o.status),
-                    if o.handlebar { " hb" } else { "" }
-                )
-            };
+            let ride = simulate(&scenario, seed, minutes * 60.0);
+            let (_, robust) = run(Method::Robust, &ride);
+            let (_, paper) = run(Method::Paper, &ride);
             println!(
-                "{:<16} {:>4} | {:<30} | {:<30} | {} {} {}",
-                name,
-                seed,
+                "{name:<16} {seed:>3} | {} | {}",
                 cell(&robust),
-                cell(&paper),
-                ride.truth.mount,
-                ride.truth.mode,
-                if ride.truth.expected_calibratable {
-                    "calibratable"
-                } else {
-                    "NOT calibratable"
-                }
+                cell(&paper)
             );
-            truth_bar = bar(&ride.truth);
-            calibratable = ride.truth.expected_calibratable;
-            rows.push((robust, paper));
+            let handlebar = ride.truth.mount == "handlebar";
+            all.push((
+                name,
+                ride.truth.expected_calibratable,
+                handlebar,
+                robust,
+                paper,
+            ));
         }
-        summary.push((name.to_string(), truth_bar, calibratable, rows));
     }
     println!();
-    println!("Summary per scenario (max over seeds; statuses counted). Bar applies to the robust method.");
     println!(
-        "{:<16} | {:>7} {:>8} {:>9} | {:>7} {:>8} {:>9} | {:<18} | verdict",
-        "scenario", "rob err", "rob bias", "rob calib", "pap err", "pap bias", "pap calib", "bar"
+        "{:<16} {:<6} | {:>6} {:>6} | {:>5} {:>5} {:>5} | {:>5} | {:>6} {:>7} | {:>5} | {:>5} |",
+        "scenario",
+        "method",
+        "worst",
+        "median",
+        "rms x",
+        "rms y",
+        "rms z",
+        "cover",
+        "cal w°",
+        "cal b g",
+        "calib",
+        "hb"
     );
-    for (name, bar, calibratable, rows) in &summary {
-        let max = |f: &dyn Fn(&Outcome) -> Option<f64>, robust: bool| {
-            rows.iter()
-                .map(|(r, p)| if robust { f(r) } else { f(p) })
-                .try_fold(0.0_f64, |m, v| v.map(|v| m.max(v)))
-        };
-        let count = |robust: bool| {
-            rows.iter()
-                .filter(|(r, p)| (if robust { r } else { p }).status == Status::Calibrated)
-                .count()
-        };
-        let rob_err = max(&|o| o.orientation_error_deg, true);
-        let rob_bias = max(&|o| o.remaining_bias_g, true);
-        let pap_err = max(&|o| o.orientation_error_deg, false);
-        let pap_bias = max(&|o| o.remaining_bias_g, false);
-        let (bar_text, verdict) = match bar {
-            Some((e, b)) => {
-                let ok_e = rob_err.is_some_and(|x| x <= *e);
-                let ok_b = rob_bias.is_some_and(|x| x <= *b);
-                let needs_bias = !name.contains("no_barometer");
-                (
-                    if b.is_finite() {
-                        format!("≤{e}° ≤{b} g")
-                    } else {
-                        format!("≤{e}°")
-                    },
-                    if ok_e && (ok_b || !needs_bias) {
-                        "ok"
-                    } else {
-                        "MISSED"
-                    },
-                )
+    for method in [Method::Robust, Method::Paper] {
+        let mut overall: Vec<&Outcome> = Vec::new();
+        for name in &names {
+            let rows: Vec<_> = all.iter().filter(|r| r.0 == *name).collect();
+            let Some(first) = rows.first() else { continue };
+            let outcomes: Vec<&Outcome> = rows
+                .iter()
+                .map(|r| if method == Method::Robust { &r.3 } else { &r.4 })
+                .collect();
+            if first.1 && !first.2 {
+                overall.extend(outcomes.iter().copied());
             }
-            None => {
-                let none_calibrated = rows.iter().all(|(r, _)| r.status != Status::Calibrated);
-                (
-                    "not calibrated".to_string(),
-                    if none_calibrated && !calibratable {
-                        "ok"
-                    } else {
-                        "MISSED"
-                    },
-                )
-            }
+            let g = Group {
+                name,
+                method,
+                rows: outcomes,
+                calibratable: first.1,
+                handlebar_truth: first.2,
+            };
+            println!("{}", summary_line(&g));
+        }
+        let g = Group {
+            name: "ALL rigid",
+            method,
+            rows: overall,
+            calibratable: true,
+            handlebar_truth: false,
         };
-        println!(
-            "{:<16} | {} {} {:>9} | {} {} {:>9} | {:<18} | {}",
-            name,
-            fmt(rob_err, 2, 7),
-            fmt(rob_bias, 4, 8),
-            format!("{}/{}", count(true), rows.len()),
-            fmt(pap_err, 2, 7),
-            fmt(pap_bias, 4, 8),
-            format!("{}/{}", count(false), rows.len()),
-            bar_text,
-            verdict
-        );
+        println!("{}", summary_line(&g));
     }
 }

@@ -13,7 +13,7 @@
 //! - Paper method: proportional feedback at each event, `b_SF += gain·Rᵀ·residual_BF`, gain β for
 //!   the bike x and z axes and η for y, only once a rotation is known.
 
-use nalgebra::Rotation3;
+use nalgebra::{Matrix3, Rotation3};
 
 use super::speed::SpeedUpdate;
 use super::Settings;
@@ -118,7 +118,11 @@ pub(crate) struct BiasState {
     // Robust: sums over pedalling windows (lateral).
     lat_weight: f64,
     lat_sum_m_sf: Vec3,
+    lat_sum_mm_sf: Matrix3<f64>,
+    lat_sum_w2: f64,
     pub lat_count: u32,
+    // Robust: each constant-speed event (m_SF, f_BF, weight), for the bias's error bound.
+    cs_events: Vec<(Vec3, Vec3, f64)>,
     // Paper: feedback state.
     paper_bias_sf: Vec3,
     pub paper_xz_updates: u32,
@@ -142,6 +146,7 @@ impl BiasState {
         self.cs_sum_fx2 += expected_f_bf.x * expected_f_bf.x * weight;
         self.cs_sum_m_fx += mean_m_sf * (expected_f_bf.x * weight);
         self.cs_sum_m2 += mean_m_sf.component_mul(&mean_m_sf) * weight;
+        self.cs_events.push((mean_m_sf, expected_f_bf, weight));
         if let Some(r) = rotation {
             let residual = r * (mean_m_sf - self.paper_bias_sf) - expected_f_bf;
             let correction = Vec3::new(residual.x, 0.0, residual.z) * beta;
@@ -160,6 +165,8 @@ impl BiasState {
     ) {
         self.lat_weight += weight;
         self.lat_sum_m_sf += mean_m_sf * weight;
+        self.lat_sum_mm_sf += mean_m_sf * mean_m_sf.transpose() * weight;
+        self.lat_sum_w2 += weight * weight;
         self.lat_count += 1;
         if let Some(r) = rotation {
             let residual = r * (mean_m_sf - self.paper_bias_sf);
@@ -219,6 +226,35 @@ impl BiasState {
             known[1] = true;
         }
         (r.inverse() * b_bf, known)
+    }
+
+    /// 1σ of the robust bias from the scatter of the events, bike frame (x, y, z), m/s², with the
+    /// rotation `r`; `None` until there are two events of each kind.
+    pub(crate) fn robust_scatter_sigma(&self, r: &Rotation3<f64>) -> Option<Vec3> {
+        if self.cs_events.len() < 2 || self.lat_count < 2 || self.cs_weight <= 0.0 {
+            return None;
+        }
+        let b_bf = (r * self.cs_sum_m_sf - self.cs_sum_f_bf) / self.cs_weight;
+        let mut ss = Vec3::zeros();
+        for (m, f, w) in &self.cs_events {
+            let e = r * m - f - b_bf;
+            ss += e.component_mul(&e) * (w * w);
+        }
+        let n = self.cs_events.len() as f64;
+        let xz = ss * (n / (n - 1.0)) / (self.cs_weight * self.cs_weight);
+        let y_bf = r.matrix().row(1).transpose();
+        let mean = self.lat_sum_m_sf / self.lat_weight;
+        let var_y = (y_bf.dot(&(self.lat_sum_mm_sf * y_bf)) / self.lat_weight
+            - y_bf.dot(&mean).powi(2))
+        .max(0.0);
+        let k = f64::from(self.lat_count);
+        let y = var_y * self.lat_sum_w2 / (self.lat_weight * self.lat_weight) * k / (k - 1.0);
+        Some(Vec3::new(xz.x.sqrt(), y.sqrt(), xz.z.sqrt()))
+    }
+
+    /// Constant-speed events in the robust sums.
+    pub(crate) fn constant_speed_events(&self) -> usize {
+        self.cs_events.len()
     }
 
     /// Paper bias in the sensor frame, and which bike axes it covers.

@@ -10,7 +10,9 @@
 
 use super::ring::Ring;
 use super::speed::SpeedUpdate;
-use super::Settings;
+use super::window::{braking_stats, BrakingStats, ImuRecord};
+use super::{Method, Settings};
+use crate::frame::Vec3;
 
 /// A detected braking, before the accelerometer and gyroscope checks.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -140,6 +142,89 @@ impl BrakingDetector {
             deceleration_mps2: deceleration,
             speed_problem: problem,
         })
+    }
+}
+
+/// What the accelerometer and gyroscope say of a braking candidate: its deceleration vector
+/// (sensor frame, m/s²) when one could be taken, and why it is rejected, if it is (a rejection key
+/// without numbers, and the reason in words).
+pub(crate) struct BrakingOutcome {
+    pub vector: Option<Vec3>,
+    pub rejection: Option<(&'static str, String)>,
+}
+
+/// `a_dec = m_II − m_I` with the robust method's pitch correction, and the checks: steady speed
+/// before, no turning, no large attitude change, magnitude consistent with the wheel speed.
+pub(crate) fn braking_vector(
+    ring: &Ring<ImuRecord>,
+    c: &BrakingCandidate,
+    gyro_bias_dps: Vec3,
+    s: &Settings,
+) -> BrakingOutcome {
+    let Some(st) = braking_stats(ring, c.steady_start_s, c.start_s, c.end_s, gyro_bias_dps) else {
+        let key = "braking longer than the sample buffer";
+        return BrakingOutcome {
+            vector: None,
+            rejection: Some((key, key.to_string())),
+        };
+    };
+    let a = corrected_deceleration(&st, s.method);
+    BrakingOutcome {
+        vector: Some(a),
+        rejection: braking_rejection(&st, c, a, s),
+    }
+}
+
+/// Robust: undo the *pitch* change between the windows, measured by the gyroscope (suspension
+/// dive, road camber changes): gravity turned by −Δθ×g in the sensor frame, and the deceleration
+/// is seen from the braking attitude (a_I = a_II + Δθ×a_II). Roll is not corrected: a balanced
+/// bike keeps its specific force in its own x–z plane while rolling; yaw does not move gravity.
+fn corrected_deceleration(st: &BrakingStats, method: Method) -> Vec3 {
+    let raw = st.mean_braking_mps2 - st.mean_steady_mps2;
+    let gravity_dir = st.mean_steady_mps2.normalize();
+    let pitch_axis = gravity_dir.cross(&(-raw));
+    if method != Method::Robust || pitch_axis.norm() <= 1e-9 {
+        return raw;
+    }
+    let pitch_axis = pitch_axis.normalize();
+    let dpitch = pitch_axis * st.attitude_change_rad.dot(&pitch_axis);
+    let a_ii = raw + dpitch.cross(&st.mean_steady_mps2);
+    a_ii + dpitch.cross(&a_ii)
+}
+
+fn braking_rejection(
+    st: &BrakingStats,
+    c: &BrakingCandidate,
+    a: Vec3,
+    s: &Settings,
+) -> Option<(&'static str, String)> {
+    let turn = st.mean_rate_dps.norm();
+    let rotation_deg = st.attitude_change_rad.norm().to_degrees();
+    let ratio = a.norm() / c.deceleration_mps2;
+    let max_rotation_deg = if s.method == Method::Robust {
+        s.braking_max_corrected_rotation_deg
+    } else {
+        s.braking_max_rotation_deg
+    };
+    if let Some(problem) = c.speed_problem {
+        Some((problem, problem.to_string()))
+    } else if turn > s.braking_max_turn_rate_dps {
+        let reason = format!("turning during braking ({turn:.1} °/s)");
+        Some(("turning during braking", reason))
+    } else if rotation_deg > max_rotation_deg {
+        let reason = format!("orientation changed by {rotation_deg:.1}° during braking");
+        Some(("orientation changed during braking", reason))
+    } else if !(ratio <= s.braking_magnitude_ratio_max
+        && ratio >= 1.0 / s.braking_magnitude_ratio_max)
+    {
+        let reason = format!(
+            "deceleration {:.2} m/s² disagrees with wheel speed ({:.2} m/s²)",
+            a.norm(),
+            c.deceleration_mps2
+        );
+        Some(("deceleration disagrees with wheel speed", reason))
+    } else {
+        None
     }
 }
 

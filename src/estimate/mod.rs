@@ -5,18 +5,30 @@
 //! and event windows are analysed when they end.
 //!
 //! - [`speed`](self) — reed-switch speed updates, distance, timeouts.
+//! - acceleration — the forward axis fitted over every speed change of the ride.
 //! - braking — deceleration vectors `a_dec = m_II − m_I` (eqs. 3–5).
 //! - sway — tip-steer / sway plane at the cadence frequency (eq. 6).
 //! - standstill — gyroscope bias.
 //! - slope, bias — road grade from the barometer (eq. 13) and accelerometer biases (eq. 14).
-//! - solve — rotation from the event vectors (eqs. 7–11).
+//! - solve — rotation from the event vectors (eqs. 7–11); resolve — from all the evidence to the
+//!   solution and its status; bound — the 95 % bounds from the data.
+//! - evidence — everything the accepted events contributed, reset as one on a remount.
+//! - handlebar, remount — the mount checks (handlebar phone, loose mount, remount).
+//! - reasons — why the estimate is not further along, with codes and counts.
 //!
 //! See `docs/estimator.md` for the method, the decisions where the paper is ambiguous, and the
 //! accuracy figures.
 
+mod acceleration;
 mod bias;
+mod bound;
 mod braking;
 mod estimator;
+mod evidence;
+mod handlebar;
+mod reasons;
+mod remount;
+mod resolve;
 mod ring;
 mod settings;
 mod slope;
@@ -28,6 +40,7 @@ mod sway;
 mod window;
 
 pub use estimator::Estimator;
+pub use handlebar::MountDiagnostics;
 pub use settings::{Method, ModeChoice, Settings};
 pub use slope::altitude_from_pressure_m;
-pub use status::{Estimate, Event, EventCounts, EventKind, Snapshot, Status};
+pub use status::{Estimate, Event, EventCounts, EventKind, Reason, ReasonCode, Snapshot, Status};

@@ -144,6 +144,20 @@ pub struct Settings {
     pub calibrated_min_constant_speed_events: u32,
     /// Status "calibrated" needs the orientation uncertainty below this, deg. Default 2.0.
     pub calibrated_max_orientation_uncertainty_deg: f64,
+    /// Status "calibrated" needs `orientation_bound_95_deg` at or below this, deg. Default 1.5.
+    pub calibrated_max_orientation_bound_95_deg: f64,
+    /// Status "calibrated" needs the largest per-axis 95 % accelerometer-bias bound at or below
+    /// this, g (rides without a barometer: the lateral axis only). Default 0.01.
+    pub calibrated_max_acc_bias_bound_95_g: f64,
+    /// Hysteresis: once calibrated, the status stays while both bounds are within this factor of
+    /// their limits. Default 1.25.
+    pub calibrated_release_factor: f64,
+    /// Added in quadrature to each axis's 1σ before the 95 % bounds, deg: the error all events
+    /// share, which their scatter cannot show. Default 0.15.
+    pub orientation_bound_floor_deg: f64,
+    /// Below this mean IMU sample rate the method does not work (cadence-frequency sway, braking
+    /// windows): the ride is never calibrated and the reason says so, Hz. Default 20.
+    pub min_sample_rate_hz: f64,
     /// Bias estimates are reported once this many constant-speed events were used. Default 3.
     pub bias_min_constant_speed_events: u32,
     /// Auto mode: 2D when the lateral axis is within this angle of sensor +y, deg. Default 4.
@@ -223,6 +237,11 @@ impl Default for Settings {
             calibrated_min_tip_steer_windows: 20,
             calibrated_min_constant_speed_events: 10,
             calibrated_max_orientation_uncertainty_deg: 2.0,
+            calibrated_max_orientation_bound_95_deg: 1.5,
+            calibrated_max_acc_bias_bound_95_g: 0.01,
+            calibrated_release_factor: 1.25,
+            orientation_bound_floor_deg: 0.15,
+            min_sample_rate_hz: 20.0,
             bias_min_constant_speed_events: 3,
             mode_2d_tolerance_deg: 4.0,
             rigid_max_braking_spread_deg: 12.0,
@@ -246,6 +265,15 @@ fn positive(field: &'static str, value: f64) -> Result<()> {
 impl Settings {
     /// Checks every field's range; the error names the first offending field.
     pub fn validate(&self) -> Result<()> {
+        self.validate_windows()?;
+        self.validate_events()?;
+        self.validate_status()?;
+        self.validate_mount()?;
+        Ok(())
+    }
+
+    /// Sample rate, buffers, timeouts and the braking windows.
+    fn validate_windows(&self) -> Result<()> {
         check(
             "max_sample_rate_hz",
             self.max_sample_rate_hz,
@@ -259,6 +287,32 @@ impl Settings {
             "2 to 120 s",
         )?;
         positive("max_time_gap_s", self.max_time_gap_s)?;
+        positive(
+            "calibrated_max_orientation_bound_95_deg",
+            self.calibrated_max_orientation_bound_95_deg,
+        )?;
+        positive(
+            "calibrated_max_acc_bias_bound_95_g",
+            self.calibrated_max_acc_bias_bound_95_g,
+        )?;
+        check(
+            "calibrated_release_factor",
+            self.calibrated_release_factor,
+            (1.0..=10.0).contains(&self.calibrated_release_factor),
+            "1 to 10",
+        )?;
+        check(
+            "orientation_bound_floor_deg",
+            self.orientation_bound_floor_deg,
+            (0.0..=10.0).contains(&self.orientation_bound_floor_deg),
+            "0 to 10 deg",
+        )?;
+        check(
+            "min_sample_rate_hz",
+            self.min_sample_rate_hz,
+            (0.0..=1000.0).contains(&self.min_sample_rate_hz),
+            "0 to 1000 Hz",
+        )?;
         positive("speed_timeout_s", self.speed_timeout_s)?;
         positive("cadence_timeout_s", self.cadence_timeout_s)?;
         positive(
@@ -272,6 +326,11 @@ impl Settings {
             self.braking_min_speed_mps >= 0.0,
             "a finite number ≥ 0",
         )?;
+        Ok(())
+    }
+
+    /// Sway, standstill and constant-speed events.
+    fn validate_events(&self) -> Result<()> {
         positive("braking_steady_window_s", self.braking_steady_window_s)?;
         check(
             "braking_steady_window_s",
@@ -319,6 +378,11 @@ impl Settings {
             "a finite number ≥ 0",
         )?;
         positive("sway_max_turn_rate_dps", self.sway_max_turn_rate_dps)?;
+        Ok(())
+    }
+
+    /// Altitude, gains and the status thresholds.
+    fn validate_status(&self) -> Result<()> {
         positive("standstill_block_s", self.standstill_block_s)?;
         positive("standstill_min_duration_s", self.standstill_min_duration_s)?;
         positive(
@@ -371,6 +435,11 @@ impl Settings {
             self.bias_gain_beta > 0.0 && self.bias_gain_beta <= 1.0,
             "0 < β ≤ 1",
         )?;
+        Ok(())
+    }
+
+    /// Mount checks and history.
+    fn validate_mount(&self) -> Result<()> {
         check(
             "bias_gain_eta",
             self.bias_gain_eta,

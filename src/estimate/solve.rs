@@ -16,8 +16,6 @@ pub(crate) struct BrakingVector {
 pub(crate) struct ForwardAxis {
     /// Unit forward axis x_BF in sensor coordinates.
     pub x_sf: Vec3,
-    /// 1σ-ish direction uncertainty, deg.
-    pub uncertainty_deg: f64,
     /// RMS angle of all vectors around their plain mean, deg.
     pub spread_deg: f64,
     /// Which vectors are outliers against the consensus (robust only).
@@ -30,7 +28,7 @@ fn angle_deg(a: &Vec3, b: &Vec3) -> f64 {
 
 /// Paper: plain mean of the deceleration vectors, `x = −mean/|mean|`.
 /// Robust: `|a|`-weighted mean of unit vectors (= Σ|a|·a), iterated with a cone test against the
-/// consensus (outliers dropped), uncertainty = weighted RMS angle / √N.
+/// consensus (outliers dropped); its covariance is `bound::forward_covariance`.
 pub(crate) fn forward_axis(
     vectors: &[BrakingVector],
     robust: bool,
@@ -76,26 +74,8 @@ pub(crate) fn forward_axis(
             *o = vectors.len() >= 3 && angle_deg(&v.deceleration_sf, &dir) > cone_deg;
         }
     }
-    let (mut w_sum, mut w_theta2, mut n) = (0.0, 0.0, 0usize);
-    for (v, o) in vectors.iter().zip(&outlier) {
-        if *o {
-            continue;
-        }
-        let w = v.deceleration_sf.norm_squared();
-        w_sum += w;
-        w_theta2 += w * angle_deg(&v.deceleration_sf, &dir).powi(2);
-        n += 1;
-    }
-    let rms = if w_sum > 0.0 {
-        (w_theta2 / w_sum).sqrt()
-    } else {
-        0.0
-    };
-    // A single braking carries no spread; assume a typical single-event error of 3°.
-    let per_event = if n >= 2 { rms.max(0.5) } else { 3.0 };
     Some(ForwardAxis {
         x_sf: -dir,
-        uncertainty_deg: per_event / (n.max(1) as f64).sqrt(),
         spread_deg: spread,
         outlier,
     })

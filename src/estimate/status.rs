@@ -33,6 +33,85 @@ impl Status {
     }
 }
 
+/// What a reason is about: a stable code for programs (the live page turns it into what the rider
+/// should do), serialised in snake_case.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ReasonCode {
+    /// More accepted brakings are needed (`have`/`need` in brakings).
+    MoreBrakings,
+    /// More steady pedalling is needed (`have`/`need` in seconds of analysed sway windows).
+    MorePedalling,
+    /// A standstill is needed (`have`/`need` in seconds).
+    MoreStandstill,
+    /// More constant-speed stretches are needed (`have`/`need` in events).
+    MoreConstantSpeed,
+    /// The orientation's 95 % bound is still too wide (`have`/`need` in degrees).
+    OrientationBound,
+    /// The accelerometer bias's 95 % bound is still too wide (`have`/`need` in g).
+    BiasBound,
+    /// The IMU is sampled too slowly for the method (`have`/`need` in Hz).
+    SampleRateTooLow,
+    /// There is no speed channel.
+    NoSpeed,
+    /// There is no barometer channel.
+    NoBarometer,
+    /// There is no cadence channel and the gyroscope spectrum found no pedalling line.
+    NoCadence,
+    /// The mount is not rigid.
+    MountNotRigid,
+    /// The sensor was remounted during the ride; the calibration restarted.
+    Remounted,
+    /// 2D mode was chosen but gravity contradicts it.
+    ModeMismatch,
+    /// Nothing specific is missing yet, the orientation is simply not determined.
+    NotDetermined,
+}
+
+/// One reason the estimate is not further along, for programs and for people.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Reason {
+    /// What it is about.
+    pub code: ReasonCode,
+    /// The same sentence as in `Estimate::reasons`.
+    pub message: String,
+    /// How much has been seen, in `unit`, where counted.
+    pub have: Option<f64>,
+    /// How much is needed, in `unit`, where counted.
+    pub need: Option<f64>,
+    /// The unit of `have` and `need` ("brakings", "s", "events", "deg", "g", "Hz").
+    pub unit: Option<String>,
+}
+
+impl Reason {
+    /// A reason without counts.
+    pub fn new(code: ReasonCode, message: impl Into<String>) -> Reason {
+        Reason {
+            code,
+            message: message.into(),
+            have: None,
+            need: None,
+            unit: None,
+        }
+    }
+
+    /// A reason with how much has been seen and how much is needed.
+    pub fn counted(
+        code: ReasonCode,
+        message: impl Into<String>,
+        have: f64,
+        need: f64,
+        unit: &str,
+    ) -> Reason {
+        Reason {
+            have: Some(have),
+            need: Some(need),
+            unit: Some(unit.to_string()),
+            ..Reason::new(code, message)
+        }
+    }
+}
+
 /// Counts of detected events.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize, Default)]
 pub struct EventCounts {
@@ -107,6 +186,9 @@ pub struct Estimate {
     pub status: Status,
     /// Why it is not further along, in plain words.
     pub reasons: Vec<String>,
+    /// The same reasons as `reasons` (same order and length), each with a code and, where it
+    /// applies, how much of what is still needed has been seen.
+    pub reason_details: Vec<Reason>,
     /// `"2d"` or `"3d"`.
     pub mode: String,
     /// `"robust"` or `"paper"`.
@@ -121,6 +203,16 @@ pub struct Estimate {
     pub mounting_angle_2d_deg: Option<f64>,
     /// About 1σ orientation uncertainty from the spread of the events, deg.
     pub orientation_uncertainty_deg: Option<f64>,
+    /// The geodesic orientation error that is not exceeded with 95 % probability, deg: from the
+    /// covariance of the event residuals, a floor for what the event spread cannot show, and
+    /// Student-t factors for few events. See docs/estimator.md.
+    pub orientation_bound_95_deg: Option<f64>,
+    /// 95 % bounds of the rotation error about bike x, y and z, deg (y: the forward axis tilting
+    /// up or down; z: the forward axis turning left or right; x: the lateral axis rolling).
+    pub orientation_bound_95_axes_deg: Option<[f64; 3]>,
+    /// 95 % bounds of the accelerometer-bias error per sensor axis, m/s² (`None` while the biases
+    /// are not all known).
+    pub acc_bias_bound_95_mps2: Option<[f64; 3]>,
     /// The sensor turns with the steering (phone on the handlebar); the rotation is for
     /// straight-ahead steering.
     pub turns_with_handlebar: bool,

@@ -1,0 +1,110 @@
+//! How far off the estimate may be: 95 % bounds computed from the data.
+//!
+//! Each bike axis's rotation error gets a 1σ from the scatter of the events that determine it (a
+//! sandwich covariance of the residuals, so that it holds whatever the events' noise), inflated by
+//! the Student-t factor for the number of events, with a floor added in quadrature for what the
+//! scatter cannot show (errors all events share). The geodesic bound is the 95 % quantile of the
+//! norm of the three, by the Patnaik two-moment χ² approximation (Wilson–Hilferty quantile):
+//! within 0.5 % of the exact value for equal σ.
+//!
+//! - About bike y (the forward axis tilting up or down) and about bike z (turning left or right):
+//!   from the brakings' tangent residuals around the consensus, combined with the constant-speed
+//!   regression's axis when it is used.
+//! - About bike x (the lateral axis rolling): from the sway windows' off-diagonal terms in the
+//!   eigenbasis of the sway matrix, `σ² = Σ (e_maxᵀ S_k e_min)² / (λ_max − λ_min)²`.
+
+use nalgebra::{Matrix3, SMatrix, SVector};
+
+use super::solve::BrakingVector;
+use crate::frame::Vec3;
+
+/// Standard normal 97.5 % quantile (two-sided 95 %).
+pub(crate) const Z_95: f64 = 1.959_964;
+/// Per-braking direction scatter assumed while only one braking is known, deg.
+const SINGLE_BRAKING_DEG: f64 = 3.0;
+
+/// Student-t 97.5 % quantile for `dof` degrees of freedom, divided by the normal one: the factor
+/// by which a 1σ from that many residuals is widened for a 95 % bound.
+pub(crate) fn student_factor(dof: usize) -> f64 {
+    // t(0.975, ν) for ν = 1..=30, then the series 1.96 + 2.37/ν (error < 0.3 % beyond 30).
+    const T: [f64; 30] = [
+        12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228, 2.201, 2.179, 2.160,
+        2.145, 2.131, 2.120, 2.110, 2.101, 2.093, 2.086, 2.080, 2.074, 2.069, 2.064, 2.060, 2.056,
+        2.052, 2.048, 2.045, 2.042,
+    ];
+    let t = match dof {
+        0 => T[0] * 2.0,
+        d if d <= 30 => T[d - 1],
+        d => Z_95 + 2.37 / d as f64,
+    };
+    t / Z_95
+}
+
+/// The 95 % quantile of `|e|` for a Gaussian `e` with independent components of these standard
+/// deviations.
+pub(crate) fn norm_quantile_95(sigma: [f64; 3]) -> f64 {
+    let s2: f64 = sigma.iter().map(|s| s * s).sum();
+    let s4: f64 = sigma.iter().map(|s| s.powi(4)).sum();
+    if s2 <= 0.0 || s4 <= 0.0 {
+        return 0.0;
+    }
+    let c = s4 / s2;
+    let nu = s2 * s2 / s4;
+    let h = 2.0 / (9.0 * nu);
+    let q = nu * (1.0 - h + 1.644_854 * h.sqrt()).powi(3);
+    (c * q).sqrt()
+}
+
+/// Covariance of the robust forward axis (`x = −Σ|a|·a / |Σ|a|·a|`) in sensor coordinates, rad²,
+/// from the tangent residuals of the brakings in the consensus; and how many there were.
+pub(crate) fn forward_covariance(
+    brakings: &[BrakingVector],
+    outlier: &[bool],
+    x: &Vec3,
+) -> (Matrix3<f64>, usize) {
+    let project = Matrix3::identity() - x * x.transpose();
+    let mut sum = Vec3::zeros();
+    let mut scatter = Matrix3::zeros();
+    let mut n = 0usize;
+    for (b, _) in brakings.iter().zip(outlier).filter(|(_, o)| !**o) {
+        let a = b.deceleration_sf * b.deceleration_sf.norm();
+        sum += a;
+        let t = project * a;
+        scatter += t * t.transpose();
+        n += 1;
+    }
+    let norm2 = sum.norm_squared();
+    if n < 2 || norm2 <= 0.0 {
+        let s = SINGLE_BRAKING_DEG.to_radians().powi(2) / n.max(1) as f64;
+        return (project * s, n);
+    }
+    let scale = n as f64 / (n as f64 - 1.0) / norm2;
+    (scatter * scale, n)
+}
+
+/// Variance (rad²) of the lateral axis's angle about the forward axis `x`, from the sway sums:
+/// `sway` = Σ M_k and `fourth` = Σ vec(M_k)·vec(M_k)ᵀ over `n` windows (M_k = Re Reᵀ + Im Imᵀ).
+pub(crate) fn lateral_variance(
+    x: &Vec3,
+    y: &Vec3,
+    sway: &Matrix3<f64>,
+    fourth: &SMatrix<f64, 9, 9>,
+    n: u64,
+) -> Option<f64> {
+    let z = x.cross(y);
+    let gap = z.dot(&(sway * z)) - y.dot(&(sway * y));
+    if n < 2 || gap <= 0.0 {
+        return None;
+    }
+    // z ᵀ M y = vec(M) · vec(z yᵀ) (column-major), so Σ (zᵀ M_k y)² = kᵀ·fourth·k.
+    let k = SVector::<f64, 9>::from_iterator((0..3).flat_map(|c| (0..3).map(move |r| z[r] * y[c])));
+    let n = n as f64;
+    let mean_off = z.dot(&(sway * y)) / n;
+    let ss = (k.dot(&(fourth * k)) - n * mean_off * mean_off).max(0.0);
+    Some(ss * n / (n - 1.0) / (gap * gap))
+}
+
+/// Projects a sensor-frame covariance onto a unit direction.
+pub(crate) fn along(c: &Matrix3<f64>, d: &Vec3) -> f64 {
+    d.dot(&(c * d)).max(0.0)
+}

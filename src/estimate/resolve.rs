@@ -1,0 +1,427 @@
+//! From the evidence to the solution: the rotation (paper §3.3 and the robust method), its 95 %
+//! bounds, the biases and the status. Pure functions of the evidence and the settings; the
+//! estimator calls [`resolve`] after every accepted event.
+
+use nalgebra::{Matrix2, Rotation3, Vector2};
+
+use super::bias::sensor_axes_known;
+use super::bound::{
+    along, forward_covariance, lateral_variance, norm_quantile_95, student_factor, Z_95,
+};
+use super::evidence::Evidence;
+use super::remount::braking_split;
+use super::solve::{
+    forward_axis, lateral_axis_from_sway, lateral_axis_paper, rotation_2d, rotation_3d,
+};
+use super::status::Status;
+use super::{Method, ModeChoice, Settings};
+use crate::frame::Vec3;
+use crate::STANDARD_GRAVITY_MPS2;
+
+/// The acceleration fit replaces the braking consensus when the two axes are this close, deg.
+const FIT_AGREEMENT_DEG: f64 = 5.0;
+
+/// What the last solve found (cached so that snapshots and `correct` are cheap).
+#[derive(Debug, Clone, Default)]
+pub(crate) struct Solution {
+    pub rotation: Option<Rotation3<f64>>,
+    pub is_2d: bool,
+    pub angle_2d_deg: Option<f64>,
+    pub uncertainty_deg: Option<f64>,
+    /// 95 % bounds about bike x, y, z, deg.
+    pub bound_axes_deg: Option<[f64; 3]>,
+    /// 95 % geodesic bound, deg.
+    pub bound_deg: Option<f64>,
+    /// 95 % accelerometer-bias bounds per sensor axis, m/s².
+    pub acc_bias_bound_sf: Option<[f64; 3]>,
+    pub not_rigid: Option<String>,
+    pub mode_note: Option<String>,
+    pub acc_bias_sf: Vec3,
+    pub acc_bias_known_bf: [bool; 3],
+    pub status: Status,
+}
+
+/// What the estimator knows besides the evidence.
+pub(crate) struct Context<'a> {
+    pub settings: &'a Settings,
+    /// Long-run mean accelerometer, sensor frame (≈ +g up).
+    pub gravity_sf: Vec3,
+    pub pressure_seen: bool,
+    /// The mean IMU sample rate is high enough for the method.
+    pub rate_ok: bool,
+    /// The status was `calibrated` after the last solve (hysteresis).
+    pub was_calibrated: bool,
+}
+
+/// The outcome of a solve.
+pub(crate) enum Resolved {
+    Solution(Solution),
+    /// The brakings from this index on point elsewhere than those before: restart with them.
+    Remounted {
+        keep_from: usize,
+    },
+}
+
+/// The forward axis with its covariance (sensor frame, rad²).
+struct Forward {
+    x: Vec3,
+    covariance: nalgebra::Matrix3<f64>,
+    /// Independent events behind it (degrees of freedom + 1).
+    brakings: usize,
+}
+
+/// Recomputes everything from the evidence.
+pub(crate) fn resolve(ev: &mut Evidence, ctx: &Context) -> Resolved {
+    let s = ctx.settings;
+    update_consensus(ev, s);
+    let mut sol = Solution::default();
+    if let Some(problem) = braking_rigidity(ev, s) {
+        match problem {
+            Rigidity::Split(k) => return Resolved::Remounted { keep_from: k },
+            Rigidity::NotRigid(reason) => sol.not_rigid = Some(reason),
+        }
+    }
+    if ev.accepted_brakings >= s.orientation_min_braking_events as usize {
+        if let Some(fwd) = forward(ev, s) {
+            orientation(ev, ctx, &fwd, &mut sol);
+        }
+    }
+    if sol.not_rigid.is_none() {
+        sol.not_rigid = ev.handlebar.lateral_wander.clone();
+    }
+    if sol.not_rigid.is_some() {
+        // Never a guess on a mount that is not rigid.
+        sol.rotation = None;
+        sol.angle_2d_deg = None;
+        sol.uncertainty_deg = None;
+        sol.bound_axes_deg = None;
+        sol.bound_deg = None;
+    }
+    biases(ev, ctx, &mut sol);
+    sol.status = status(ev, ctx, &sol);
+    Resolved::Solution(sol)
+}
+
+/// The braking consensus changes only with a new braking (or a remount).
+fn update_consensus(ev: &mut Evidence, s: &Settings) {
+    if !ev.forward_dirty {
+        return;
+    }
+    let robust = s.method == Method::Robust;
+    ev.forward = forward_axis(&ev.brakings, robust, s.braking_outlier_cone_deg);
+    ev.forward_dirty = false;
+    ev.accepted_brakings = ev
+        .forward
+        .as_ref()
+        .map(|f| f.outlier.iter().filter(|o| !**o).count())
+        .unwrap_or(0);
+}
+
+enum Rigidity {
+    Split(usize),
+    NotRigid(String),
+}
+
+fn braking_rigidity(ev: &Evidence, s: &Settings) -> Option<Rigidity> {
+    let f = ev.forward.as_ref()?;
+    let total = ev.brakings.len();
+    let outliers = total - ev.accepted_brakings;
+    let judged = total >= s.rigid_min_braking_events as usize;
+    let scattered = f.spread_deg > s.rigid_max_braking_spread_deg
+        || outliers as f64 > s.rigid_max_outlier_fraction * total as f64;
+    if !(judged && scattered) {
+        return None;
+    }
+    Some(
+        match braking_split(&ev.brakings, s.braking_outlier_cone_deg) {
+            Some(k) => Rigidity::Split(k),
+            None => Rigidity::NotRigid(format!(
+                "mount not rigid: braking directions disagree by {:.0}°",
+                f.spread_deg
+            )),
+        },
+    )
+}
+
+/// The forward axis from the brakings, combined (robust method) with the constant-speed
+/// regression's axis when the two agree, inverse-covariance weighted.
+fn forward(ev: &Evidence, s: &Settings) -> Option<Forward> {
+    let f = ev.forward.as_ref()?;
+    let (covariance, brakings) = forward_covariance(&ev.brakings, &f.outlier, &f.x_sf);
+    let mut out = Forward {
+        x: f.x_sf,
+        covariance,
+        brakings,
+    };
+    if s.method != Method::Robust {
+        return Some(out);
+    }
+    // The fit over every speed change holds the brakings too, and far more: it replaces the
+    // braking consensus once it agrees with it (the consensus still guards rigidity).
+    if let Some(fit) = ev.acceleration.axis() {
+        if fit.x_sf.angle(&out.x).to_degrees() <= FIT_AGREEMENT_DEG {
+            out.x = fit.x_sf;
+            out.covariance = fit.covariance;
+            out.brakings = out.brakings.max(fit.spans as usize);
+        }
+    }
+    if !s.slope_forward_axis {
+        return Some(out);
+    }
+    let Some((x_slope, u_slope_deg)) = ev
+        .bias
+        .forward_axis_from_slopes(s.calibrated_min_constant_speed_events)
+    else {
+        return Some(out);
+    };
+    let u_braking_deg = along_max_deg(&out.covariance, &out.x);
+    let agree =
+        x_slope.angle(&out.x).to_degrees() <= 3.0 * u_braking_deg.hypot(u_slope_deg).max(1.0);
+    if agree {
+        combine(&mut out, x_slope, u_slope_deg.max(0.05).to_radians());
+    }
+    Some(out)
+}
+
+/// Inverse-covariance combination, in the tangent plane of the braking axis, with a second
+/// estimate of isotropic 1σ `sigma_rad`.
+fn combine(out: &mut Forward, x_other: Vec3, sigma_rad: f64) {
+    let x = out.x;
+    let helper = if x.x.abs() < 0.9 {
+        Vec3::x()
+    } else {
+        Vec3::y()
+    };
+    let u = x.cross(&helper).normalize();
+    let v = x.cross(&u);
+    let c = &out.covariance;
+    let floor = 0.05_f64.to_radians().powi(2);
+    let cb = Matrix2::new(
+        along(c, &u) + floor,
+        u.dot(&(c * v)),
+        v.dot(&(c * u)),
+        along(c, &v) + floor,
+    );
+    let Some(cb_inv) = cb.try_inverse() else {
+        return;
+    };
+    let cs_inv = Matrix2::identity() / (sigma_rad * sigma_rad);
+    let Some(combined) = (cb_inv + cs_inv).try_inverse() else {
+        return;
+    };
+    let d = Vector2::new(u.dot(&x_other), v.dot(&x_other));
+    let shift = combined * (cs_inv * d);
+    out.x = (x + u * shift[0] + v * shift[1]).normalize();
+    let basis = nalgebra::Matrix3x2::from_columns(&[u, v]);
+    out.covariance = basis * combined * basis.transpose();
+}
+
+/// The larger 1σ of a forward-axis covariance across the tangent plane, deg.
+fn along_max_deg(c: &nalgebra::Matrix3<f64>, x: &Vec3) -> f64 {
+    let helper = if x.x.abs() < 0.9 {
+        Vec3::x()
+    } else {
+        Vec3::y()
+    };
+    let u = x.cross(&helper).normalize();
+    let v = x.cross(&u);
+    along(c, &u).max(along(c, &v)).sqrt().to_degrees()
+}
+
+/// The rotation (3D or 2D) and its bounds from the forward axis and the sway.
+fn orientation(ev: &Evidence, ctx: &Context, fwd: &Forward, sol: &mut Solution) {
+    let s = ctx.settings;
+    let x = fwd.x;
+    let enough_sway = ev.sway_windows >= u64::from(s.orientation_min_tip_steer_windows);
+    let lateral = if !enough_sway {
+        None
+    } else if s.method == Method::Robust {
+        lateral_axis_from_sway(&x, &ev.sway_matrix, ev.sway_windows)
+    } else {
+        lateral_axis_paper(&x, &ev.tip_steer_sum).map(|y| (y, paper_lateral_spread(ev)))
+    };
+    let three_d = lateral
+        .map(|(y, u)| (rotation_3d(&x, &y, &ctx.gravity_sf), u))
+        .filter(|(r, _)| r.matrix().iter().all(|v| v.is_finite()));
+    let use_2d = match s.mode {
+        ModeChoice::TwoD => true,
+        ModeChoice::ThreeD => false,
+        ModeChoice::Auto => three_d.is_some_and(|(r, _)| {
+            let y = r.matrix().row(1).transpose();
+            let tol = s.mode_2d_tolerance_deg.to_radians();
+            y.dot(&Vec3::y()) >= tol.cos() && x.y.abs() <= tol.sin()
+        }),
+    };
+    let x_u = along_max_deg(&fwd.covariance, &x);
+    if use_2d {
+        let Some((r, theta)) = rotation_2d(&x) else {
+            return;
+        };
+        let z = r.matrix().row(2).transpose();
+        if z.dot(&ctx.gravity_sf) < 0.0 {
+            sol.mode_note =
+                Some("2D mode but gravity says sensor y points to the bike's right: use 3D".into());
+        }
+        sol.rotation = Some(r);
+        sol.is_2d = true;
+        sol.angle_2d_deg = Some(theta);
+        sol.uncertainty_deg = Some(x_u);
+        // 2D chosen by the user: sensor y is bike y by assumption; chosen by the data: the 3D
+        // solution's roll and yaw scatter say how sure that is.
+        let assume = s.mode == ModeChoice::TwoD;
+        let roll = (!assume)
+            .then(|| three_d.map(|(r3, _)| roll_sigma(ev, &r3)))
+            .flatten();
+        bounds(sol, ev, ctx, fwd, &r, roll.unwrap_or(0.0), assume);
+    } else if let Some((r, u)) = three_d {
+        sol.rotation = Some(r);
+        sol.uncertainty_deg = Some(x_u.hypot(u));
+        let roll = if s.method == Method::Robust {
+            roll_sigma(ev, &r)
+        } else {
+            u.to_radians()
+        };
+        bounds(sol, ev, ctx, fwd, &r, roll, false);
+    }
+}
+
+fn paper_lateral_spread(ev: &Evidence) -> f64 {
+    let n = ev.sway_windows as f64;
+    let resultant = (ev.tip_steer_sum.norm() / n).min(1.0);
+    let spread = (2.0 * (1.0 - resultant)).sqrt().asin().to_degrees();
+    spread / n.sqrt()
+}
+
+/// 1σ of the roll about bike x, rad, from the sway windows.
+fn roll_sigma(ev: &Evidence, r: &Rotation3<f64>) -> f64 {
+    let m = r.matrix();
+    let (x, y) = (m.row(0).transpose(), m.row(1).transpose());
+    lateral_variance(&x, &y, &ev.sway_matrix, &ev.sway_fourth, ev.sway_windows)
+        .map(f64::sqrt)
+        .unwrap_or(std::f64::consts::FRAC_PI_4)
+}
+
+/// The 95 % bounds about bike x, y, z and the geodesic one.
+fn bounds(
+    sol: &mut Solution,
+    ev: &Evidence,
+    ctx: &Context,
+    fwd: &Forward,
+    r: &Rotation3<f64>,
+    roll_sigma_rad: f64,
+    assume_2d: bool,
+) {
+    let m = r.matrix();
+    let (y, z) = (m.row(1).transpose(), m.row(2).transpose());
+    let floor = ctx.settings.orientation_bound_floor_deg;
+    let braking_dof = fwd.brakings.saturating_sub(1);
+    let sway_dof = (ev.sway_windows as usize).saturating_sub(1);
+    let axis = |variance_rad2: f64, dof: usize, skip: bool| {
+        if skip {
+            0.0
+        } else {
+            variance_rad2.sqrt().to_degrees().hypot(floor) * student_factor(dof)
+        }
+    };
+    let sigma = [
+        axis(roll_sigma_rad * roll_sigma_rad, sway_dof, assume_2d),
+        axis(along(&fwd.covariance, &z), braking_dof, false),
+        axis(along(&fwd.covariance, &y), braking_dof, assume_2d),
+    ];
+    sol.bound_axes_deg = Some(sigma.map(|s| s * Z_95));
+    sol.bound_deg = Some(norm_quantile_95(sigma));
+}
+
+/// The accelerometer biases with the current rotation, and their 95 % bounds.
+fn biases(ev: &Evidence, ctx: &Context, sol: &mut Solution) {
+    let s = ctx.settings;
+    let Some(r) = sol.rotation else {
+        return;
+    };
+    let (b, mut known) = if s.method == Method::Robust {
+        ev.bias.robust(&r, s.bias_min_constant_speed_events)
+    } else {
+        ev.bias.paper(s.bias_min_constant_speed_events)
+    };
+    if !ctx.pressure_seen {
+        known[0] = false;
+        known[2] = false;
+    }
+    sol.acc_bias_sf = b;
+    sol.acc_bias_known_bf = known;
+    let (Some(scatter), Some(axes)) = (ev.bias.robust_scatter_sigma(&r), sol.bound_axes_deg) else {
+        return;
+    };
+    if !known.iter().all(|k| *k) {
+        return;
+    }
+    // A rotation error ω (bike frame) moves the bias by ≈ ω × g: bike x by g·ω_y, y by g·ω_x.
+    let g = STANDARD_GRAVITY_MPS2;
+    let rot = axes.map(|a| (a / Z_95).to_radians() * g);
+    let dof = ev.bias.constant_speed_events().saturating_sub(1);
+    let t = student_factor(dof);
+    let sigma_bf = Vec3::new(
+        (scatter.x * t).hypot(rot[1]),
+        (scatter.y * t).hypot(rot[0]),
+        scatter.z * t,
+    );
+    // Per sensor axis: Σ_sf = Rᵀ diag(σ²) R.
+    let rm = r.matrix();
+    let bound = std::array::from_fn(|i| {
+        (0..3)
+            .map(|j| (rm[(j, i)] * sigma_bf[j]).powi(2))
+            .sum::<f64>()
+            .sqrt()
+            * Z_95
+    });
+    sol.acc_bias_bound_sf = Some(bound);
+}
+
+/// `calibrated` needs every count, both bounds, and no contradiction; once calibrated, the bounds
+/// may grow to `calibrated_release_factor` times their limits before the status drops.
+fn status(ev: &Evidence, ctx: &Context, sol: &Solution) -> Status {
+    let s = ctx.settings;
+    if sol.not_rigid.is_some() {
+        return Status::NotCalibratable;
+    }
+    if sol.rotation.is_none() {
+        return Status::Uncalibrated;
+    }
+    let slack = if ctx.was_calibrated {
+        s.calibrated_release_factor
+    } else {
+        1.0
+    };
+    let three_d_ok = sol.is_2d || ev.sway_windows >= u64::from(s.calibrated_min_tip_steer_windows);
+    let bound_ok = sol
+        .bound_deg
+        .is_some_and(|b| b <= s.calibrated_max_orientation_bound_95_deg * slack);
+    let bias_ok = sol.acc_bias_bound_sf.is_some_and(|b| {
+        b.iter().fold(0.0_f64, |m, v| m.max(*v))
+            <= s.calibrated_max_acc_bias_bound_95_g * STANDARD_GRAVITY_MPS2 * slack
+    });
+    let calibrated = ctx.rate_ok
+        && ev.accepted_brakings >= s.calibrated_min_braking_events as usize
+        && three_d_ok
+        && sol
+            .uncertainty_deg
+            .is_some_and(|u| u <= s.calibrated_max_orientation_uncertainty_deg)
+        && bound_ok
+        && bias_ok
+        && sol.acc_bias_known_bf.iter().all(|k| *k)
+        && ev.bias.cs_count >= s.calibrated_min_constant_speed_events
+        && sol.mode_note.is_none();
+    if calibrated {
+        Status::Calibrated
+    } else {
+        Status::OrientationFound
+    }
+}
+
+/// Which sensor axes' accelerometer bias is known for a solution.
+pub(crate) fn acc_bias_known_sf(sol: &Solution) -> [bool; 3] {
+    match &sol.rotation {
+        Some(r) => sensor_axes_known(r, sol.acc_bias_known_bf),
+        None => [false; 3],
+    }
+}
