@@ -37,6 +37,8 @@ pub struct MountDiagnostics {
     pub curvature_gain_mps2_per_radpm: f64,
     /// Lateral tilt not explained by turning, deg RMS.
     pub lateral_wander_deg: f64,
+    /// t statistic of the curvature gain.
+    pub curvature_gain_t: f64,
 }
 
 /// The handlebar and rigidity checks.
@@ -141,54 +143,43 @@ impl HandlebarCheck {
         false
     }
 
-    fn coefficients(&self) -> Option<Vector4<f64>> {
-        let inverse = (self.xtx + Matrix4::identity() * 1e-9).try_inverse()?;
-        Some(inverse * self.xty)
-    }
-
     /// The curvature gain must be large (a frame sensor has none) and significant: its t statistic
     /// against the residual scatter at least [`HANDLEBAR_MIN_T`]. (A share-of-variance test would
     /// depend on how much else moves the sensor sideways: sway, vibration, a phone ahead of the
     /// steer axis swinging with the steering.)
     fn judge_handlebar(&mut self, settings: &Settings) {
-        let Some(inverse) = (self.xtx + Matrix4::identity() * 1e-9).try_inverse() else {
-            return;
-        };
-        let beta = inverse * self.xty;
-        let n = self.n;
-        let mean_c = self.xtx[(0, 1)] / n;
-        let var_c = self.xtx[(1, 1)] / n - mean_c * mean_c;
-        let evidence = var_c * n * BLOCK_S;
-        if evidence < settings.handlebar_min_evidence {
+        let d = self.diagnostics();
+        let mean_c = self.xtx[(0, 1)] / self.n;
+        let var_c = self.xtx[(1, 1)] / self.n - mean_c * mean_c;
+        if var_c * self.n * BLOCK_S < settings.handlebar_min_evidence {
             return;
         }
-        let residual_var = (self.yty - beta.dot(&self.xty)).max(0.0) / (n - 4.0).max(1.0);
-        let se = (residual_var * inverse[(1, 1)]).sqrt();
-        let gain = beta[1];
-        let t = if se > 0.0 {
-            gain.abs() / se
-        } else {
-            f64::INFINITY
-        };
-        self.turns_with_handlebar =
-            gain.abs() >= settings.handlebar_min_gain_mps2_per_radpm && t >= HANDLEBAR_MIN_T;
+        self.turns_with_handlebar = d.curvature_gain_mps2_per_radpm.abs()
+            >= settings.handlebar_min_gain_mps2_per_radpm
+            && d.curvature_gain_t >= HANDLEBAR_MIN_T;
     }
 
     /// Blocks, curvature gain and the lateral wander, for diagnostics.
     pub(crate) fn diagnostics(&self) -> MountDiagnostics {
-        match self.coefficients() {
-            Some(beta) if self.n > 0.0 => {
-                let residual = ((self.yty - beta.dot(&self.xty)).max(0.0) / self.n).sqrt();
+        let inverse = (self.xtx + Matrix4::identity() * 1e-9).try_inverse();
+        match inverse {
+            Some(inverse) if self.n > 0.0 => {
+                let beta = inverse * self.xty;
+                let residual_ss = (self.yty - beta.dot(&self.xty)).max(0.0);
+                let residual = (residual_ss / self.n).sqrt();
+                let se = (residual_ss / (self.n - 4.0).max(1.0) * inverse[(1, 1)]).sqrt();
                 MountDiagnostics {
                     blocks: self.n,
                     curvature_gain_mps2_per_radpm: beta[1],
                     lateral_wander_deg: (residual / STANDARD_GRAVITY_MPS2).atan().to_degrees(),
+                    curvature_gain_t: if se > 0.0 { beta[1].abs() / se } else { 0.0 },
                 }
             }
             _ => MountDiagnostics {
                 blocks: self.n,
                 curvature_gain_mps2_per_radpm: 0.0,
                 lateral_wander_deg: 0.0,
+                curvature_gain_t: 0.0,
             },
         }
     }

@@ -178,7 +178,7 @@ pub struct Settings {
     /// m/s² per rad/m (a handlebar sensor gives about g·tan λ·wheelbase ≈ 3). Default 1.2.
     pub handlebar_min_gain_mps2_per_radpm: f64,
     /// Handlebar detection needs this much turning evidence: Σ (curvature − mean)² · block time,
-    /// rad²/m²·s. Default 0.05.
+    /// rad²/m²·s. Default 0.01.
     pub handlebar_min_evidence: f64,
     /// Remount: the 5-s gravity direction leaves the 120-s direction by more than this, deg.
     /// Default 25.
@@ -249,7 +249,7 @@ impl Default for Settings {
             rigid_min_braking_events: 4,
             rigid_max_lateral_wander_deg: 2.0,
             handlebar_min_gain_mps2_per_radpm: 1.2,
-            handlebar_min_evidence: 0.05,
+            handlebar_min_evidence: 0.01,
             remount_min_angle_deg: 25.0,
             remount_min_duration_s: 15.0,
             history_interval_s: 1.0,
