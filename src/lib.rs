@@ -29,6 +29,7 @@
 #![deny(missing_docs)]
 
 pub mod analysis;
+pub mod atmosphere;
 pub mod error;
 pub mod estimate;
 pub mod frame;

@@ -351,7 +351,7 @@ fn barometer_altitude_follows_the_road() {
     let mut worst: f64 = 0.0;
     for (sample, state) in ride.samples.iter().zip(&states) {
         if let Some(p) = sample.pressure_pa {
-            let h = veloframe::sim::sensors::altitude_at_pressure_m(p);
+            let h = veloframe::atmosphere::altitude_from_pressure_m(p);
             worst = worst.max((h - state.altitude_m).abs());
         }
     }

@@ -1,75 +1,8 @@
-//! The road (grade profile along the distance) and the rider's plan: stops, ride-offs, cruising,
-//! coasting, braking and bends.
+//! The rider's plan: stops, ride-offs, cruising, coasting, braking and bends.
 
+pub use super::grade::GradeProfile;
 use super::rng::Rng;
 use super::scenario::Scenario;
-
-/// Road grade along the route: a smooth sum of three sinusoids in distance, squashed by `tanh`
-/// so it never exceeds the scenario's largest grade.
-#[derive(Debug, Clone)]
-pub struct GradeProfile {
-    max_grade: f64,
-    components: Vec<(f64, f64, f64)>, // (weight, wavenumber rad/m, phase rad)
-}
-
-const GRADE_GAIN: f64 = 1.6;
-
-impl GradeProfile {
-    /// A seeded profile for the scenario.
-    pub fn new(scenario: &Scenario, rng: &mut Rng) -> Self {
-        let mut components: Vec<(f64, f64, f64)> = (0..3)
-            .map(|_| {
-                let wavelength = rng.in_range(scenario.grade_wavelength_m).max(1.0);
-                (
-                    rng.uniform(0.3, 1.0),
-                    std::f64::consts::TAU / wavelength,
-                    rng.uniform(0.0, std::f64::consts::TAU),
-                )
-            })
-            .collect();
-        let total: f64 = components.iter().map(|c| c.0).sum();
-        for c in &mut components {
-            c.0 /= total;
-        }
-        GradeProfile {
-            max_grade: scenario.max_grade.abs(),
-            components,
-        }
-    }
-
-    fn inner(&self, distance_m: f64) -> (f64, f64) {
-        let mut u = 0.0;
-        let mut du = 0.0;
-        for &(w, k, p) in &self.components {
-            u += w * (k * distance_m + p).sin();
-            du += w * k * (k * distance_m + p).cos();
-        }
-        (GRADE_GAIN * u, GRADE_GAIN * du)
-    }
-
-    /// Grade (rise over run, fraction; positive = uphill) at `distance_m`.
-    pub fn grade(&self, distance_m: f64) -> f64 {
-        self.max_grade * self.inner(distance_m).0.tanh()
-    }
-
-    /// Road slope angle γ = atan(grade), rad, and its first and second derivatives along the
-    /// distance (rad/m, rad/m²).
-    pub fn slope_angle_with_derivatives(&self, distance_m: f64) -> [f64; 3] {
-        let slope_rate = |s: f64| {
-            let (u, du) = self.inner(s);
-            let sech2 = 1.0 - u.tanh().powi(2);
-            let grade = self.max_grade * u.tanh();
-            self.max_grade * sech2 * du / (1.0 + grade * grade)
-        };
-        let h = 0.5;
-        let second = (slope_rate(distance_m + h) - slope_rate(distance_m - h)) / (2.0 * h);
-        [
-            self.grade(distance_m).atan(),
-            slope_rate(distance_m),
-            second,
-        ]
-    }
-}
 
 /// What the rider does during one sample interval.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -232,11 +165,10 @@ impl Planner {
     /// The command for the interval starting at `t` (s), at speed `v` (m/s), on a slope of
     /// `slope_rad`, for a step of `dt` s.
     pub fn step(&mut self, t: f64, v: f64, slope_rad: f64, dt: f64) -> Command {
-        let s = std::rc::Rc::clone(&self.scenario);
         // Slow wander of the cruising speed (Ornstein–Uhlenbeck, 10 s).
         let rho = (-dt / 10.0).exp();
         self.wander_mps = rho * self.wander_mps
-            + (1.0 - rho * rho).sqrt() * self.rng.gaussian(s.speed_wander_mps);
+            + (1.0 - rho * rho).sqrt() * self.rng.gaussian(self.scenario.speed_wander_mps);
         let resistance = 0.04 + 0.003 * v * v + G * slope_rad.sin();
         let mut command = Command {
             acceleration_mps2: 0.0,
@@ -246,126 +178,153 @@ impl Planner {
             lean_reference_rad: 0.0,
         };
         match self.phase {
-            Phase::Stopped { until_s } => {
-                command.foot_down = true;
-                if t >= until_s {
-                    let target = self.cruise_target();
-                    self.phase = Phase::RideOff {
-                        target_mps: target,
-                        acceleration_mps2: self.rng.uniform(0.8, 1.6),
-                    };
-                    self.junction_turn_pending = self.rng.chance(0.4);
-                }
-            }
+            Phase::Stopped { until_s } => self.stopped(t, until_s, &mut command),
             Phase::RideOff {
                 target_mps,
                 acceleration_mps2,
-            } => {
-                command.pedalling = true;
-                command.acceleration_mps2 = acceleration_mps2.min(0.3 + (target_mps - v).max(0.0));
-                if self.junction_turn_pending && v > 2.5 && self.bend.is_none() {
-                    self.junction_turn_pending = false;
-                    self.start_bend(t, v, [8.0, 16.0], [3.0, 5.0]);
-                }
-                if v >= 0.9 * target_mps {
-                    let until_s = t + self.rng.in_range(s.cruise_duration_s);
-                    self.phase = Phase::Cruise {
-                        until_s,
-                        target_mps,
-                    };
-                }
-            }
+            } => self.ride_off(t, v, target_mps, acceleration_mps2, &mut command),
             Phase::Cruise {
                 until_s,
                 target_mps,
-            } => {
-                command.pedalling = true;
-                let target = (target_mps + self.wander_mps).clamp(1.8, 11.5);
-                command.acceleration_mps2 = ((target - v) / 3.0).clamp(-0.5, 1.0);
-                if self.bend.is_none() && self.rng.chance(s.turns_per_minute / 60.0 * dt) {
-                    self.start_bend(t, v, [3.0, 18.0], [3.0, 8.0]);
-                }
-                if t >= until_s && self.bend.is_none() {
-                    let to_stop = self.rng.chance(s.stop_probability);
-                    let turning = self.rng.chance(s.braking_while_turning_probability);
-                    if !s.usable_braking {
-                        self.phase = Phase::Coast {
-                            until_s: t + 1e9,
-                            then_brake: true,
-                            to_stop: true,
-                        };
-                        if turning {
-                            self.start_braking(t, v, false, true);
-                        }
-                    } else if self.rng.chance(s.coast_probability) {
-                        self.phase = Phase::Coast {
-                            until_s: t + self.rng.uniform(2.0, 6.0),
-                            then_brake: !self.rng.chance(0.15),
-                            to_stop,
-                        };
-                    } else {
-                        self.start_braking(t, v, to_stop, turning);
-                    }
-                }
-            }
+            } => self.cruise(t, v, dt, (until_s, target_mps), &mut command),
             Phase::Coast {
                 until_s,
                 then_brake,
                 to_stop,
             } => {
                 command.acceleration_mps2 = -resistance;
-                if !s.usable_braking {
-                    command.acceleration_mps2 = command.acceleration_mps2.min(-0.15);
-                }
-                if t >= until_s || v < 1.6 {
-                    if then_brake {
-                        self.start_braking(t, v, to_stop || v < 1.6, false);
-                    } else {
-                        let until_s = t + self.rng.in_range(s.cruise_duration_s);
-                        let target_mps = self.cruise_target();
-                        self.phase = Phase::Cruise {
-                            until_s,
-                            target_mps,
-                        };
-                    }
-                }
+                self.coast(t, v, (until_s, then_brake, to_stop), &mut command);
             }
             Phase::Brake {
                 started_s,
                 deceleration_mps2,
                 to_speed_mps,
-            } => {
-                command.braking = true;
-                let ramp = ((t - started_s) / 0.4).clamp(0.0, 1.0);
-                command.acceleration_mps2 = -deceleration_mps2 * ramp;
-                command.foot_down = to_speed_mps <= 0.0 && v < 1.5;
-                if to_speed_mps <= 0.0 && v <= 0.0 {
-                    self.finish_braking(t, 0.0);
-                    let until_s = t + self.rng.in_range(s.stop_duration_s);
-                    self.phase = Phase::Stopped { until_s };
-                    self.bend = None;
-                    command.acceleration_mps2 = 0.0;
-                    command.braking = false;
-                } else if to_speed_mps > 0.0 && v <= to_speed_mps {
-                    self.finish_braking(t, v);
-                    let until_s = t + self.rng.in_range(s.cruise_duration_s);
-                    let target_mps = self.cruise_target();
-                    if s.usable_braking {
-                        self.phase = Phase::Cruise {
-                            until_s,
-                            target_mps,
-                        };
-                    } else {
-                        // Without usable braking, slowing down continues by coasting.
-                        self.phase = Phase::Coast {
-                            until_s: t + 1e9,
-                            then_brake: true,
-                            to_stop: true,
-                        };
-                    }
-                }
+            } => self.brake(
+                t,
+                v,
+                (started_s, deceleration_mps2, to_speed_mps),
+                &mut command,
+            ),
+        }
+        self.lean_for_bend(t, &mut command);
+        command
+    }
+
+    fn stopped(&mut self, t: f64, until_s: f64, command: &mut Command) {
+        command.foot_down = true;
+        if t >= until_s {
+            let target = self.cruise_target();
+            self.phase = Phase::RideOff {
+                target_mps: target,
+                acceleration_mps2: self.rng.uniform(0.8, 1.6),
+            };
+            self.junction_turn_pending = self.rng.chance(0.4);
+        }
+    }
+
+    fn ride_off(&mut self, t: f64, v: f64, target_mps: f64, accel: f64, command: &mut Command) {
+        command.pedalling = true;
+        command.acceleration_mps2 = accel.min(0.3 + (target_mps - v).max(0.0));
+        if self.junction_turn_pending && v > 2.5 && self.bend.is_none() {
+            self.junction_turn_pending = false;
+            self.start_bend(t, v, [8.0, 16.0], [3.0, 5.0]);
+        }
+        if v >= 0.9 * target_mps {
+            let until_s = t + self.rng.in_range(self.scenario.cruise_duration_s);
+            self.phase = Phase::Cruise {
+                until_s,
+                target_mps,
+            };
+        }
+    }
+
+    fn cruise(&mut self, t: f64, v: f64, dt: f64, phase: (f64, f64), command: &mut Command) {
+        let (until_s, target_mps) = phase;
+        let s = std::rc::Rc::clone(&self.scenario);
+        command.pedalling = true;
+        let target = (target_mps + self.wander_mps).clamp(1.8, 11.5);
+        command.acceleration_mps2 = ((target - v) / 3.0).clamp(-0.5, 1.0);
+        if self.bend.is_none() && self.rng.chance(s.turns_per_minute / 60.0 * dt) {
+            self.start_bend(t, v, [3.0, 18.0], [3.0, 8.0]);
+        }
+        if t < until_s || self.bend.is_some() {
+            return;
+        }
+        let to_stop = self.rng.chance(s.stop_probability);
+        let turning = self.rng.chance(s.braking_while_turning_probability);
+        if !s.usable_braking {
+            self.phase = Phase::Coast {
+                until_s: t + 1e9,
+                then_brake: true,
+                to_stop: true,
+            };
+            if turning {
+                self.start_braking(t, v, false, true);
+            }
+        } else if self.rng.chance(s.coast_probability) {
+            self.phase = Phase::Coast {
+                until_s: t + self.rng.uniform(2.0, 6.0),
+                then_brake: !self.rng.chance(0.15),
+                to_stop,
+            };
+        } else {
+            self.start_braking(t, v, to_stop, turning);
+        }
+    }
+
+    fn coast(&mut self, t: f64, v: f64, phase: (f64, bool, bool), command: &mut Command) {
+        let (until_s, then_brake, to_stop) = phase;
+        if !self.scenario.usable_braking {
+            command.acceleration_mps2 = command.acceleration_mps2.min(-0.15);
+        }
+        if t >= until_s || v < 1.6 {
+            if then_brake {
+                self.start_braking(t, v, to_stop || v < 1.6, false);
+            } else {
+                let until_s = t + self.rng.in_range(self.scenario.cruise_duration_s);
+                let target_mps = self.cruise_target();
+                self.phase = Phase::Cruise {
+                    until_s,
+                    target_mps,
+                };
             }
         }
+    }
+
+    fn brake(&mut self, t: f64, v: f64, phase: (f64, f64, f64), command: &mut Command) {
+        let (started_s, deceleration_mps2, to_speed_mps) = phase;
+        command.braking = true;
+        let ramp = ((t - started_s) / 0.4).clamp(0.0, 1.0);
+        command.acceleration_mps2 = -deceleration_mps2 * ramp;
+        command.foot_down = to_speed_mps <= 0.0 && v < 1.5;
+        if to_speed_mps <= 0.0 && v <= 0.0 {
+            self.finish_braking(t, 0.0);
+            let until_s = t + self.rng.in_range(self.scenario.stop_duration_s);
+            self.phase = Phase::Stopped { until_s };
+            self.bend = None;
+            command.acceleration_mps2 = 0.0;
+            command.braking = false;
+        } else if to_speed_mps > 0.0 && v <= to_speed_mps {
+            self.finish_braking(t, v);
+            let until_s = t + self.rng.in_range(self.scenario.cruise_duration_s);
+            let target_mps = self.cruise_target();
+            self.phase = if self.scenario.usable_braking {
+                Phase::Cruise {
+                    until_s,
+                    target_mps,
+                }
+            } else {
+                // Without usable braking, slowing down continues by coasting.
+                Phase::Coast {
+                    until_s: t + 1e9,
+                    then_brake: true,
+                    to_stop: true,
+                }
+            };
+        }
+    }
+
+    fn lean_for_bend(&mut self, t: f64, command: &mut Command) {
         if let Some(bend) = self.bend {
             let x = (t - bend.start_s) / bend.duration_s;
             if x >= 1.0 {
@@ -375,7 +334,6 @@ impl Planner {
                     bend.peak_lean_rad * (std::f64::consts::PI * x).sin().powi(2);
             }
         }
-        command
     }
 
     /// Whether a braking manoeuvre has started and not yet ended.
@@ -386,30 +344,5 @@ impl Planner {
     /// Closes a braking still open at the end of the ride.
     pub fn finish(&mut self, t: f64, v: f64) {
         self.finish_braking(t, v);
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn grade_stays_within_the_limit_and_derivatives_agree() {
-        let scenario = Scenario::default();
-        let profile = GradeProfile::new(&scenario, &mut Rng::new(3));
-        let mut largest: f64 = 0.0;
-        for i in 0..5000 {
-            let s = i as f64 * 2.0;
-            let g = profile.grade(s);
-            largest = largest.max(g.abs());
-            assert!(g.abs() <= scenario.max_grade);
-            let [_, d1, _] = profile.slope_angle_with_derivatives(s);
-            let numeric = (profile.grade(s + 0.01).atan() - profile.grade(s - 0.01).atan()) / 0.02;
-            assert!((d1 - numeric).abs() < 1e-6, "{d1} vs {numeric}");
-        }
-        assert!(
-            largest > 0.6 * scenario.max_grade,
-            "largest grade {largest}"
-        );
     }
 }

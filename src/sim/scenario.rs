@@ -2,6 +2,8 @@
 
 use serde::{Deserialize, Serialize};
 
+use super::models::{ModelChoice, Models};
+
 /// How the sensor is attached.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -106,6 +108,9 @@ pub struct Scenario {
     pub loose_jolts_per_minute: f64,
     /// Remount: when the mounting changes, as a fraction of the ride duration.
     pub remount_time_fraction: f64,
+    /// The physics models (default: the baseline's; see [`super::variants`]).
+    #[serde(default)]
+    pub models: ModelChoice,
 }
 
 const G: f64 = crate::frame::STANDARD_GRAVITY_MPS2;
@@ -149,6 +154,7 @@ impl Default for Scenario {
             loose_wander_deg: 4.0,
             loose_jolts_per_minute: 1.0,
             remount_time_fraction: 0.5,
+            models: ModelChoice::default(),
         }
     }
 }
@@ -273,26 +279,33 @@ impl Scenario {
         ]
     }
 
+    /// This scenario with other physics models.
+    pub fn with_models(self, models: Models) -> Self {
+        Scenario {
+            models: ModelChoice::Fixed(models),
+            ..self
+        }
+    }
+
+    /// This scenario with a named physics variant of [`super::variants`] (`drawn` included), or
+    /// `None` for an unknown name.
+    pub fn with_variant(self, name: &str) -> Option<Self> {
+        let models = ModelChoice::named(name)?;
+        Some(Scenario { models, ..self })
+    }
+
     /// Checks that every parameter is in its valid range, naming the first that is not.
     /// [`crate::sim::simulate`] never fails, but with out-of-range values (say from a user's JSON)
     /// it may produce meaningless data; call this first on untrusted scenarios.
     pub fn validate(&self) -> crate::Result<()> {
-        use crate::error::check_setting as check;
-        let range =
-            |field: &'static str, r: [f64; 2], low: f64, high: f64, expected: &'static str| {
-                check(field, r[0], r[0] >= low && r[0] <= r[1], expected)?;
-                check(field, r[1], r[1] <= high, expected)
-            };
-        let probability = |field: &'static str, p: f64| {
-            check(
-                field,
-                p,
-                (0.0..=1.0).contains(&p),
-                "a probability in [0, 1]",
-            )
-        };
-        let non_negative =
-            |field: &'static str, x: f64| check(field, x, x >= 0.0, "a finite value >= 0");
+        self.validate_sampling()?;
+        self.validate_plan()?;
+        self.validate_road_and_rider()?;
+        self.validate_sensors()?;
+        self.validate_mount()
+    }
+
+    fn validate_sampling(&self) -> crate::Result<()> {
         let r = self.sample_rate_hz;
         check(
             "sample_rate_hz",
@@ -312,26 +325,27 @@ impl Scenario {
                 check("lever_arm_m", v, v.abs() <= 3.0, "components within ±3 m")?;
             }
         }
+        Ok(())
+    }
+
+    fn validate_plan(&self) -> crate::Result<()> {
         range(
             "cruise_speed_mps",
             self.cruise_speed_mps,
-            1.0,
-            12.0,
+            [1.0, 12.0],
             "low <= high within 1–12 m/s",
         )?;
         non_negative("speed_wander_mps", self.speed_wander_mps)?;
         range(
             "cruise_duration_s",
             self.cruise_duration_s,
-            1.0,
-            1e6,
+            [1.0, 1e6],
             "low <= high, from 1 s",
         )?;
         range(
             "stop_duration_s",
             self.stop_duration_s,
-            0.5,
-            1e6,
+            [0.5, 1e6],
             "low <= high, from 0.5 s",
         )?;
         probability("stop_probability", self.stop_probability)?;
@@ -344,11 +358,13 @@ impl Scenario {
         range(
             "braking_deceleration_mps2",
             self.braking_deceleration_mps2,
-            0.1,
-            9.0,
+            [0.1, 9.0],
             "low <= high within 0.1–9 m/s²",
         )?;
-        non_negative("turns_per_minute", self.turns_per_minute)?;
+        non_negative("turns_per_minute", self.turns_per_minute)
+    }
+
+    fn validate_road_and_rider(&self) -> crate::Result<()> {
         let lean = self.max_turn_lean_deg;
         check(
             "max_turn_lean_deg",
@@ -361,24 +377,25 @@ impl Scenario {
         range(
             "grade_wavelength_m",
             self.grade_wavelength_m,
-            1.0,
-            1e6,
+            [1.0, 1e6],
             "low <= high, from 1 m",
         )?;
         non_negative("road_roughness_per_mps", self.road_roughness_per_mps)?;
-        non_negative("sway_scale", self.sway_scale)?;
+        non_negative("sway_scale", self.sway_scale)
+    }
+
+    fn validate_sensors(&self) -> crate::Result<()> {
         let baro = self.barometer_rate_hz;
         check(
             "barometer_rate_hz",
             baro,
-            baro > 0.0 && baro <= r,
+            baro > 0.0 && baro <= self.sample_rate_hz,
             "0 < rate <= sample_rate_hz",
         )?;
         range(
             "wheel_circumference_m",
             self.wheel_circumference_m,
-            0.5,
-            4.0,
+            [0.5, 4.0],
             "low <= high within 0.5–4 m",
         )?;
         let timeout = self.pulse_timeout_s;
@@ -397,7 +414,10 @@ impl Scenario {
             self.accelerometer_bias_limit_mps2,
         )?;
         non_negative("gyroscope_bias_sigma_dps", self.gyroscope_bias_sigma_dps)?;
-        non_negative("scale_error_sigma", self.scale_error_sigma)?;
+        non_negative("scale_error_sigma", self.scale_error_sigma)
+    }
+
+    fn validate_mount(&self) -> crate::Result<()> {
         non_negative("loose_wander_deg", self.loose_wander_deg)?;
         non_negative("loose_jolts_per_minute", self.loose_jolts_per_minute)?;
         probability("remount_time_fraction", self.remount_time_fraction)
@@ -407,6 +427,32 @@ impl Scenario {
     pub fn expected_calibratable(&self) -> bool {
         self.usable_braking && self.mount != Mount::Loose
     }
+}
+
+use crate::error::check_setting as check;
+
+/// A `[low, high]` range with low <= high inside `limits`.
+fn range(
+    field: &'static str,
+    r: [f64; 2],
+    limits: [f64; 2],
+    expected: &'static str,
+) -> crate::Result<()> {
+    check(field, r[0], r[0] >= limits[0] && r[0] <= r[1], expected)?;
+    check(field, r[1], r[1] <= limits[1], expected)
+}
+
+fn probability(field: &'static str, p: f64) -> crate::Result<()> {
+    check(
+        field,
+        p,
+        (0.0..=1.0).contains(&p),
+        "a probability in [0, 1]",
+    )
+}
+
+fn non_negative(field: &'static str, x: f64) -> crate::Result<()> {
+    check(field, x, x >= 0.0, "a finite value >= 0")
 }
 
 #[cfg(test)]

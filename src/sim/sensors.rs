@@ -45,8 +45,9 @@ fn quantise(x: f64, lsb: f64, range: f64) -> f64 {
 }
 
 impl ImuErrors {
-    /// Draws the errors for a scenario.
-    pub fn new(scenario: &Scenario, rng: &mut Rng) -> Self {
+    /// Draws the errors for a scenario whose IMU samples internally at `internal_rate_hz` (the
+    /// white noise fills that rate's bandwidth; the scenario's output rate unless decimated).
+    pub fn new(scenario: &Scenario, internal_rate_hz: f64, rng: &mut Rng) -> Self {
         let limit = scenario.accelerometer_bias_limit_mps2.abs();
         let mut draw3 = |sigma: f64| {
             [
@@ -62,7 +63,7 @@ impl ImuErrors {
         let gyroscope_bias_drift_dps = draw3(0.3);
         let accelerometer_scale_error = draw3(scenario.scale_error_sigma);
         let gyroscope_scale_error = draw3(scenario.scale_error_sigma);
-        let bandwidth_hz = scenario.sample_rate_hz.max(1.0) / 2.0;
+        let bandwidth_hz = internal_rate_hz.max(1.0) / 2.0;
         ImuErrors {
             accelerometer_bias_mps2,
             gyroscope_bias_dps,
@@ -97,22 +98,41 @@ impl ImuErrors {
         angular_rate_dps: [f64; 3],
         rng: &mut Rng,
     ) -> ([f64; 3], [f64; 3]) {
+        let (acc, gyro) = self.measure_analog(t, specific_force_mps2, angular_rate_dps, rng);
+        quantise_readings(acc, gyro)
+    }
+
+    /// The readings before quantisation (offsets, scale errors and noise applied): what a
+    /// sensor's internal filter sees before its output register.
+    pub fn measure_analog(
+        &self,
+        t: f64,
+        specific_force_mps2: [f64; 3],
+        angular_rate_dps: [f64; 3],
+        rng: &mut Rng,
+    ) -> ([f64; 3], [f64; 3]) {
         let ba = self.accelerometer_bias_at(t);
         let bg = self.gyroscope_bias_at(t);
         let acc = std::array::from_fn(|i| {
-            let x = (1.0 + self.accelerometer_scale_error[i]) * specific_force_mps2[i]
+            (1.0 + self.accelerometer_scale_error[i]) * specific_force_mps2[i]
                 + ba[i]
-                + rng.gaussian(self.accelerometer_noise_mps2);
-            quantise(x, ACCELEROMETER_LSB_MPS2, ACCELEROMETER_RANGE_MPS2)
+                + rng.gaussian(self.accelerometer_noise_mps2)
         });
         let gyro = std::array::from_fn(|i| {
-            let x = (1.0 + self.gyroscope_scale_error[i]) * angular_rate_dps[i]
+            (1.0 + self.gyroscope_scale_error[i]) * angular_rate_dps[i]
                 + bg[i]
-                + rng.gaussian(self.gyroscope_noise_dps);
-            quantise(x, GYROSCOPE_LSB_DPS, GYROSCOPE_RANGE_DPS)
+                + rng.gaussian(self.gyroscope_noise_dps)
         });
         (acc, gyro)
     }
+}
+
+/// The output register: 16-bit quantisation at ±16 g and ±2000 °/s, clipped to the ranges.
+pub fn quantise_readings(acc_mps2: [f64; 3], gyro_dps: [f64; 3]) -> ([f64; 3], [f64; 3]) {
+    (
+        acc_mps2.map(|x| quantise(x, ACCELEROMETER_LSB_MPS2, ACCELEROMETER_RANGE_MPS2)),
+        gyro_dps.map(|x| quantise(x, GYROSCOPE_LSB_DPS, GYROSCOPE_RANGE_DPS)),
+    )
 }
 
 /// A one-pulse-per-revolution sensor (reed switch on the wheel, or on the crank).
@@ -166,17 +186,6 @@ impl PulseSensor {
     }
 }
 
-/// Pressure at altitude `altitude_m` by the international barometric formula (inverse of
-/// h = 44330·(1 − (p/101325)^(1/5.255))), Pa.
-pub fn pressure_at_altitude_pa(altitude_m: f64) -> f64 {
-    101_325.0 * (1.0 - altitude_m / 44_330.0).max(0.0).powf(5.255)
-}
-
-/// Altitude for pressure `pressure_pa` by the international barometric formula, m.
-pub fn altitude_at_pressure_m(pressure_pa: f64) -> f64 {
-    44_330.0 * (1.0 - (pressure_pa.max(0.0) / 101_325.0).powf(1.0 / 5.255))
-}
-
 /// A BMP280-like barometer: noise of a few pascal and a slow weather drift.
 #[derive(Debug, Clone)]
 pub struct Barometer {
@@ -209,7 +218,7 @@ impl Barometer {
 
     /// A reading at altitude `altitude_m` and time `t`, Pa.
     pub fn measure(&self, t: f64, altitude_m: f64, rng: &mut Rng) -> f64 {
-        pressure_at_altitude_pa(altitude_m)
+        crate::atmosphere::pressure_from_altitude_pa(altitude_m)
             + self.weather_offset_pa(t)
             + rng.gaussian(self.noise_pa)
     }
@@ -218,16 +227,6 @@ impl Barometer {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn barometric_formula_round_trips() {
-        for h in [0.0, 120.0, 850.0] {
-            assert!((altitude_at_pressure_m(pressure_at_altitude_pa(h)) - h).abs() < 1e-6);
-        }
-        // Near sea level 1 Pa ≈ 8.3 cm.
-        let slope = altitude_at_pressure_m(101_324.0) - altitude_at_pressure_m(101_325.0);
-        assert!((slope - 0.083).abs() < 0.002, "{slope}");
-    }
 
     #[test]
     fn pulse_sensor_reports_at_pulses_and_zero_after_timeout() {
