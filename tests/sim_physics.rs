@@ -598,3 +598,502 @@ fn gyroscope_matches_the_rate_of_change_of_the_bike_orientation() {
         .sqrt();
     assert!(rms < 0.15, "gyroscope noise rms {rms} °/s");
 }
+
+// ---- Physics variants (veloframe::sim::models) ----
+
+use veloframe::sim::models::{Models, VibrationModel};
+use veloframe::sim::variants;
+
+fn with_variant(name: &str, variant: &str) -> Scenario {
+    scenario(name)
+        .with_variant(variant)
+        .expect("a known variant")
+}
+
+#[test]
+fn variants_are_listed_selectable_recorded_and_the_baseline_is_todays_ride() {
+    let names: Vec<&str> = variants().iter().map(|v| v.name).collect();
+    assert_eq!(names.first(), Some(&"baseline"));
+    assert_eq!(names.last(), Some(&"drawn"));
+    let mut unique = names.clone();
+    unique.sort_unstable();
+    unique.dedup();
+    assert_eq!(unique.len(), names.len());
+    for v in variants() {
+        assert!(!v.description.is_empty());
+        let ride = simulate(&with_variant("flat", v.name), 3, 2.0);
+        assert_eq!(ride.truth.variant, v.name);
+    }
+    assert!(scenario("flat").with_variant("no_such_variant").is_none());
+    // The baseline variant is the scenario's default: the same ride, bit for bit.
+    let plain = simulate(&scenario("commute_hills"), 4, 30.0);
+    let baseline = simulate(&with_variant("commute_hills", "baseline"), 4, 30.0);
+    assert_eq!(plain.samples, baseline.samples);
+    assert_eq!(plain.truth.variant, "baseline");
+    // Drawn models: deterministic per seed, different across seeds, recorded resolved.
+    let drawn = with_variant("flat", "drawn");
+    let sets: Vec<Models> = (0..12)
+        .map(|seed| simulate(&drawn, seed, 1.0).truth.models)
+        .collect();
+    assert_eq!(sets[5], simulate(&drawn, 5, 1.0).truth.models);
+    assert!(sets.iter().any(|m| *m != sets[0]));
+    assert!(sets
+        .iter()
+        .any(|m| m.vibration == VibrationModel::BandLimited));
+    // An explicit model set that matches no named variant is "custom".
+    let custom = Models {
+        vibration: VibrationModel::White,
+        ..Models::all_alternatives()
+    };
+    let ride = simulate(&scenario("flat").with_models(custom), 1, 1.0);
+    assert_eq!(
+        (ride.truth.variant.as_str(), ride.truth.models),
+        ("custom", custom)
+    );
+}
+
+/// `a·cos(d) + g·sin(γ − d)`: the forward specific force of a frame pitched `d` beyond the road
+/// slope γ, accelerating at `a` along the road (`a + g·sin γ` for a frame that follows the road).
+fn forward_force_model(s: &RideState) -> f64 {
+    let gamma = s.grade.atan();
+    let extra = s.pitch_rad + gamma;
+    s.acceleration_mps2 * extra.cos() + G * (gamma - extra).sin()
+}
+
+#[test]
+fn every_variant_reads_plus_g_at_standstill_and_forward_force_is_dv_dt_plus_grade() {
+    for v in variants() {
+        let duration = if v.name == "imu_1khz" || v.name == "all_alternatives" {
+            150.0
+        } else {
+            250.0
+        };
+        let (ride, states) =
+            simulate_with_states(&with_variant("commute_hills", v.name), 5, duration);
+        let bf = readings_in_bike_frame(&ride, &states);
+        // Standstill (the start): gravity's reaction on the tilted bike's z.
+        let (mut sum, mut expected, mut n) = (Vec3::zeros(), Vec3::zeros(), 0);
+        for (i, s) in states.iter().enumerate() {
+            if s.speed_mps == 0.0 && s.roll_rate_rps.abs() < 1e-3 && s.time_s > 1.5 {
+                sum += bf[i].0;
+                let tilt = nalgebra::Rotation3::from_euler_angles(s.roll_rad, s.pitch_rad, 0.0);
+                expected += tilt.inverse() * Vec3::new(0.0, 0.0, G);
+                n += 1;
+            }
+        }
+        assert!(n > 50, "{}: {n} standstill rows", v.name);
+        let (mean, model) = (sum / n as f64, expected / n as f64);
+        assert!(
+            (mean - model).norm() < 0.03,
+            "{}: {mean} vs {model}",
+            v.name
+        );
+        assert!(mean.z > 0.95 * G, "{}: {mean}", v.name);
+        // Riding: forward specific force against the speed's rate of change and the grade.
+        let measured: Vec<f64> = bf.iter().map(|(a, _)| a.x).collect();
+        let modelled: Vec<f64> = states.iter().map(forward_force_model).collect();
+        let half = 50;
+        let (m, e) = (
+            moving_average(&measured, half),
+            moving_average(&modelled, half),
+        );
+        let rms =
+            (m.iter().zip(&e).map(|(a, b)| (a - b).powi(2)).sum::<f64>() / m.len() as f64).sqrt();
+        // Allowance for the forward share (0.4) of the variants' vibration, averaged over the window.
+        let vibration = ride.truth.model_draws.vibration_rms_mps2.unwrap_or(0.0);
+        let allowed = 0.08 + 3.0 * 0.4 * vibration / ((2 * half + 1) as f64).sqrt();
+        assert!(
+            rms < allowed,
+            "{}: rms difference {rms} m/s² (allowed {allowed})",
+            v.name
+        );
+    }
+}
+
+/// The vibration alone: the specific force of a variant minus that of the same ride without
+/// vibration (the vibration does not feed back into the motion, and draws from its own stream).
+fn vibration_only(variant: &str, seed: u64, duration_s: f64) -> (Vec<Vec3>, Vec<f64>, f64) {
+    let mut smooth = scenario("flat");
+    smooth.road_roughness_per_mps = 0.0;
+    let (_, quiet) = simulate_with_states(&smooth, seed, duration_s);
+    let (ride, rough) = simulate_with_states(
+        &smooth.with_variant(variant).expect("known"),
+        seed,
+        duration_s,
+    );
+    let diff = quiet
+        .iter()
+        .zip(&rough)
+        .map(|(a, b)| vec3(b.specific_force_bf_mps2) - vec3(a.specific_force_bf_mps2))
+        .collect();
+    let speeds = quiet.iter().map(|s| s.speed_mps).collect();
+    let rms = ride
+        .truth
+        .model_draws
+        .vibration_rms_mps2
+        .expect("drawn rms");
+    (diff, speeds, rms)
+}
+
+/// Mean periodogram power per bin in [f0, f1] Hz over blocks of 512 rows at 100 Hz.
+fn band_power(x: &[f64], f0: f64, f1: f64) -> f64 {
+    let n = 512;
+    let (mut total, mut bins) = (0.0, 0.0_f64);
+    for block in x.chunks_exact(n) {
+        for k in 1..n / 2 {
+            let f = k as f64 * 100.0 / n as f64;
+            if f < f0 || f > f1 {
+                continue;
+            }
+            let (mut re, mut im) = (0.0, 0.0);
+            for (i, v) in block.iter().enumerate() {
+                let w = std::f64::consts::TAU * (k * i) as f64 / n as f64;
+                re += v * w.cos();
+                im -= v * w.sin();
+            }
+            total += re * re + im * im;
+            bins += 1.0;
+        }
+    }
+    total / bins.max(1.0)
+}
+
+#[test]
+fn band_limited_and_white_vibration_have_the_drawn_rms_and_their_spectra() {
+    for (variant, seed) in [("band_vibration", 3), ("white_vibration", 3)] {
+        let (diff, speeds, rms) = vibration_only(variant, seed, 200.0);
+        assert!((0.5..=3.0).contains(&rms), "{variant}: drawn rms {rms}");
+        let fast: Vec<&Vec3> = diff
+            .iter()
+            .zip(&speeds)
+            .filter(|(_, v)| **v >= 5.0)
+            .map(|(d, _)| d)
+            .collect();
+        assert!(fast.len() > 3000, "{variant}: {} fast rows", fast.len());
+        let axis_rms =
+            |i: usize| (fast.iter().map(|d| d[i] * d[i]).sum::<f64>() / fast.len() as f64).sqrt();
+        for (i, share) in [(0, 0.4), (1, 0.3), (2, 1.0)] {
+            let got = axis_rms(i);
+            assert!(
+                (got / (share * rms) - 1.0).abs() < 0.1,
+                "{variant} axis {i}: rms {got} vs {}",
+                share * rms
+            );
+        }
+        // Standing still: no vibration.
+        assert!(diff
+            .iter()
+            .zip(&speeds)
+            .filter(|(_, v)| **v == 0.0)
+            .all(|(d, _)| d.norm() == 0.0));
+        let z: Vec<f64> = diff
+            .iter()
+            .zip(&speeds)
+            .filter(|(_, v)| **v >= 5.0)
+            .map(|(d, _)| d.z)
+            .collect();
+        let draws = simulate(
+            &scenario("flat").with_variant(variant).expect("known"),
+            seed,
+            1.0,
+        )
+        .truth
+        .model_draws;
+        let centre = draws.vibration_centre_hz.unwrap_or(20.0);
+        let far = if centre * 2.5 <= 45.0 {
+            centre * 2.5
+        } else {
+            centre / 2.5
+        };
+        let ratio =
+            band_power(&z, centre / 1.15, centre * 1.15) / band_power(&z, far / 1.15, far * 1.15);
+        if variant == "band_vibration" {
+            assert!((8.0..=30.0).contains(&centre), "centre {centre} Hz");
+            assert!(
+                ratio > 4.0,
+                "band-limited: power at {centre:.1} Hz / at {far:.1} Hz = {ratio}"
+            );
+        } else {
+            assert!(draws.vibration_centre_hz.is_none());
+            assert!((0.6..1.6).contains(&ratio), "white: power ratio {ratio}");
+        }
+    }
+}
+
+#[test]
+fn the_decimator_passes_the_band_and_stops_what_would_alias() {
+    use veloframe::sim::decimate::AntiAliasDecimator;
+    // Tones at 1 kHz decimated to 100 Hz: 10 Hz passes; 70 and 130 Hz, which would alias to 30 Hz,
+    // are stopped.
+    let amplitude_out = |f_hz: f64| {
+        let mut d = AntiAliasDecimator::new(10);
+        let mut out: Vec<f64> = (0..20_000)
+            .filter_map(|j| {
+                let x = (std::f64::consts::TAU * f_hz * j as f64 / 1000.0).sin();
+                d.push([x; 6]).map(|(_, y)| y[0])
+            })
+            .collect();
+        out.extend(d.finish().into_iter().map(|(_, y)| y[0]));
+        assert_eq!(out.len(), 2000);
+        // Away from the ends: the amplitude from the rms.
+        let inner = &out[100..1900];
+        (2.0 * inner.iter().map(|v| v * v).sum::<f64>() / inner.len() as f64).sqrt()
+    };
+    assert!(
+        (amplitude_out(10.0) - 1.0).abs() < 2e-3,
+        "10 Hz: {}",
+        amplitude_out(10.0)
+    );
+    assert!(
+        (amplitude_out(30.0) - 1.0).abs() < 2e-2,
+        "30 Hz: {}",
+        amplitude_out(30.0)
+    );
+    for f in [60.0, 70.0, 130.0, 230.0] {
+        assert!(amplitude_out(f) < 1e-3, "{f} Hz leaks {}", amplitude_out(f));
+    }
+}
+
+#[test]
+fn the_1khz_variant_band_limits_the_sensor_noise_instead_of_aliasing_it() {
+    // Standing still, the noise of the 1 kHz sensor decimated to 100 Hz has the 100 Hz sensor's
+    // level (noise density × √(band)); taking every tenth sample unfiltered would give √10 × more.
+    let noise_std = |variant: &str| {
+        let (ride, states) = simulate_with_states(&with_variant("flat", variant), 8, 6.0);
+        let bf = readings_in_bike_frame(&ride, &states);
+        // Standing still, 0.2 s away from moving (the filter is 0.1 s wide each side).
+        let errors: Vec<Vec3> = (20..states.len().saturating_sub(20))
+            .filter(|&k| states[k - 20..=k + 20].iter().all(|s| s.speed_mps == 0.0))
+            .map(|k| bf[k].0 - vec3(states[k].specific_force_bf_mps2))
+            .collect();
+        assert!(errors.len() > 150, "{variant}: {} still rows", errors.len());
+        (errors.iter().map(|e| e.norm_squared()).sum::<f64>() / (3 * errors.len()) as f64).sqrt()
+    };
+    let direct = noise_std("baseline");
+    let decimated = noise_std("imu_1khz");
+    assert!(
+        decimated / direct > 0.7 && decimated / direct < 1.4,
+        "{decimated} vs {direct} m/s²"
+    );
+    let aliased = direct * 10.0_f64.sqrt();
+    assert!(decimated < 0.5 * aliased);
+    let ride = simulate(&with_variant("flat", "imu_1khz"), 8, 2.0);
+    assert_eq!(ride.samples.len(), 201);
+    assert_eq!(ride.truth.model_draws.internal_rate_hz, Some(1000.0));
+    assert!((ride.samples[37].time_s - 0.37).abs() < 1e-12);
+}
+
+#[test]
+fn gps_speed_comes_once_a_second_and_lags_the_true_speed() {
+    let (ride, states) =
+        simulate_with_states(&with_variant("commute_hills", "gps_speed"), 6, 400.0);
+    let lag = ride.truth.model_draws.gps_lag_s.expect("a drawn lag");
+    assert!((0.3..=1.5).contains(&lag));
+    let fixes: Vec<(usize, f64)> = ride
+        .samples
+        .iter()
+        .enumerate()
+        .filter_map(|(k, r)| r.speed_mps.map(|v| (k, v)))
+        .collect();
+    assert!((399..=401).contains(&fixes.len()), "{} fixes", fixes.len());
+    assert!(fixes
+        .windows(2)
+        .all(|w| (w[1].0 - w[0].0).abs_diff(100) <= 1));
+    // The lag that best explains the fixes is the drawn one.
+    let horizontal = |k: usize| states[k].speed_mps * states[k].grade.atan().cos();
+    let misfit = |lag_rows: usize| {
+        let errors: Vec<f64> = fixes
+            .iter()
+            .filter(|(k, _)| *k >= 200)
+            .map(|&(k, v)| v - horizontal(k - lag_rows))
+            .collect();
+        (errors.iter().map(|e| e * e).sum::<f64>() / errors.len() as f64).sqrt()
+    };
+    let best = (0..200)
+        .min_by(|&a, &b| misfit(a).total_cmp(&misfit(b)))
+        .expect("lags");
+    assert!(
+        (best as f64 * 0.01 - lag).abs() <= 0.06,
+        "best lag {best} rows, drawn {lag} s"
+    );
+    assert!(misfit(best) < 0.15, "misfit {} m/s", misfit(best));
+    assert!(misfit(0) > misfit(best) + 0.01, "no lag fits as well");
+}
+
+#[test]
+fn a_handlebar_sensor_ahead_of_the_steer_axis_swings_about_it() {
+    use veloframe::sim::mount::steer_axis_up;
+    let mut s = with_variant("handlebar_phone", "handlebar_ahead");
+    s.road_roughness_per_mps = 0.0;
+    let (ride, states) = simulate_with_states(&s, 6, 150.0);
+    let axis_point = vec3(s.lever_arm_m.expect("fixed"));
+    let offset = vec3(ride.truth.model_draws.handlebar_offset_bf_m.expect("drawn"));
+    let ahead = offset.dot(&Vec3::new(STEER_TILT.cos(), 0.0, STEER_TILT.sin()));
+    assert!(
+        (0.05..=0.2).contains(&ahead) && offset.y.abs() <= 0.05,
+        "{offset}"
+    );
+    assert!((vec3(ride.truth.lever_arm_bf_m) - (axis_point + offset)).norm() < 1e-12);
+    let mut largest_move: f64 = 0.0;
+    for st in &states {
+        let expected = axis_point + rotation_about(steer_axis_up(), st.steer_rad) * offset;
+        let r = vec3(st.lever_arm_bf_m);
+        assert!((r - expected).norm() < 1e-12, "{r} vs {expected}");
+        largest_move = largest_move.max((r - axis_point - offset).norm());
+    }
+    assert!(
+        largest_move > 0.005,
+        "the sensor moved at most {largest_move} m"
+    );
+    // Its specific force is the twice differentiated world position of the moving sensor point.
+    let body = |st: &RideState| {
+        nalgebra::Rotation3::from_euler_angles(st.roll_rad, st.pitch_rad, st.heading_rad)
+    };
+    let position = |st: &RideState| vec3(st.position_m) + body(st) * vec3(st.lever_arm_bf_m);
+    let mut errors = Vec::new();
+    for k in 1..states.len() - 1 {
+        let (a, b, c) = (&states[k - 1], &states[k], &states[k + 1]);
+        if a.acceleration_mps2 != b.acceleration_mps2 || b.acceleration_mps2 != c.acceleration_mps2
+        {
+            continue;
+        }
+        let acc = (position(c) - 2.0 * position(b) + position(a)) / 1e-4;
+        let expected = body(b).inverse() * (acc + Vec3::new(0.0, 0.0, G));
+        errors.push((vec3(b.specific_force_bf_mps2) - expected).norm());
+    }
+    errors.sort_by(f64::total_cmp);
+    let (median, p99) = (errors[errors.len() / 2], errors[errors.len() * 99 / 100]);
+    assert!(
+        median < 0.01 && p99 < 0.1,
+        "median {median}, p99 {p99} m/s²"
+    );
+}
+
+const STEER_TILT: f64 = veloframe::sim::STEER_AXIS_TILT_RAD;
+
+/// Complex amplitude of `x` at the crank angle (pedalling rows riding straight above 2 m/s).
+fn at_cadence(states: &[RideState], x: impl Fn(&RideState) -> f64) -> (f64, f64) {
+    let (mut c, mut s, mut n) = (0.0, 0.0, 0.0);
+    for st in states
+        .iter()
+        .filter(|st| st.pedalling && st.lean_reference_rad == 0.0 && st.speed_mps > 2.0)
+    {
+        c += x(st) * st.crank_angle_rad.cos();
+        s += x(st) * st.crank_angle_rad.sin();
+        n += 1.0;
+    }
+    (2.0 * c / n, 2.0 * s / n)
+}
+
+#[test]
+fn rider_driven_sway_has_the_drawn_roll_yaw_and_lag() {
+    for seed in [2, 9, 14] {
+        let (ride, states) = simulate_with_states(&with_variant("flat", "rider_sway"), seed, 300.0);
+        let d = ride.truth.model_draws;
+        let (roll_deg, yaw_dps, lag_deg) = (
+            d.sway_roll_amplitude_deg.expect("roll"),
+            d.sway_yaw_rate_amplitude_dps.expect("yaw"),
+            d.sway_steer_lag_deg.expect("lag"),
+        );
+        assert!(
+            (0.4..=1.5).contains(&roll_deg)
+                && (2.0..=8.0).contains(&yaw_dps)
+                && (30.0..=120.0).contains(&lag_deg)
+        );
+        // x·cos + y·sin projection of A·sin(θ + φ) gives (A sin φ, A cos φ).
+        let (rc, rs) = at_cadence(&states, |s| s.roll_rad);
+        let (sc, ss) = at_cadence(&states, |s| -s.steer_rad);
+        let (yc, ys) = at_cadence(&states, |s| s.yaw_rate_rps);
+        let roll = rc.hypot(rs).to_degrees();
+        let yaw = yc.hypot(ys).to_degrees();
+        assert!(
+            roll > 0.8 * roll_deg && roll < 1.05 * roll_deg,
+            "seed {seed}: roll {roll}° vs {roll_deg}°"
+        );
+        assert!(
+            yaw > 0.75 * yaw_dps && yaw < 1.15 * yaw_dps,
+            "seed {seed}: yaw {yaw} vs {yaw_dps} °/s"
+        );
+        let lag = (rc.atan2(rs) - sc.atan2(ss)).to_degrees().rem_euclid(360.0);
+        assert!(
+            (lag - lag_deg).abs() < 3.0,
+            "seed {seed}: lag {lag}° vs {lag_deg}°"
+        );
+    }
+}
+
+#[test]
+fn model_draws_stay_in_their_ranges() {
+    let (mut longest, mut largest_bias): (f64, f64) = (0.0, 0.0);
+    for seed in 0..30 {
+        let arm = simulate(&with_variant("commute_hills", "lever_arm_1m"), seed, 0.5)
+            .truth
+            .lever_arm_bf_m;
+        let r = vec3(arm);
+        assert!(
+            r.norm() <= 1.0 + 1e-12 && r.z >= 0.05 && r.norm() >= 0.05,
+            "{r}"
+        );
+        longest = longest.max(r.norm());
+        let bias = simulate(&with_variant("commute_hills", "large_biases"), seed, 0.5)
+            .truth
+            .acc_bias_sf_mps2;
+        for b in bias {
+            assert!(b.abs() <= 0.15 * G);
+            largest_bias = largest_bias.max(b.abs());
+        }
+    }
+    assert!(longest > 0.8, "longest lever arm {longest} m");
+    assert!(
+        largest_bias > 0.13 * G,
+        "largest offset {largest_bias} m/s²"
+    );
+    // A fixed lever arm (motor unit) is kept.
+    let motor = simulate(&with_variant("motor_2d", "lever_arm_1m"), 1, 0.5).truth;
+    assert_eq!(motor.lever_arm_bf_m, [0.45, 0.0, 0.3]);
+}
+
+#[test]
+fn ramps_hold_constant_grades_and_compliant_pitch_noses_down_under_braking() {
+    let (_, states) = simulate_with_states(&with_variant("commute_hills", "ramps"), 4, 300.0);
+    let constant = states
+        .windows(2)
+        .filter(|w| w[0].grade == w[1].grade && w[0].speed_mps > 0.0)
+        .count();
+    let moving = states.iter().filter(|s| s.speed_mps > 0.0).count();
+    assert!(
+        constant as f64 > 0.5 * moving as f64,
+        "{constant} of {moving} rows on a constant grade"
+    );
+    assert!(states.iter().all(|s| s.grade.abs() <= 0.08));
+    let (ride, states) = simulate_with_states(&with_variant("flat", "compliant_pitch"), 4, 400.0);
+    let k = ride
+        .truth
+        .model_draws
+        .compliance_pitch_deg_per_mps2
+        .expect("drawn")
+        .to_radians();
+    let extra = |s: &RideState| s.pitch_rad + s.grade.atan() - s.fork_dip_rad;
+    // Regress the extra pitch on the deceleration where it has been steady for 0.6 s (the
+    // compliance spring settles in ~0.4 s); the road's unevenness averages out.
+    let steady: Vec<(f64, f64)> = states
+        .windows(60)
+        .filter(|w| {
+            let a = w[59].acceleration_mps2;
+            a.abs() > 0.3 && w.iter().all(|s| (s.acceleration_mps2 - a).abs() < 0.05)
+        })
+        .map(|w| (extra(&w[59]), -w[59].acceleration_mps2))
+        .collect();
+    assert!(steady.len() > 500, "{} steady rows", steady.len());
+    let (sum_xy, sum_xx) = steady
+        .iter()
+        .fold((0.0, 0.0), |a, b| (a.0 + b.0 * b.1, a.1 + b.1 * b.1));
+    let per_mps2 = sum_xy / sum_xx;
+    assert!(
+        (per_mps2 / k - 1.0).abs() < 0.3,
+        "{per_mps2} vs {k} rad per m/s²"
+    );
+    let fork = simulate_with_states(&with_variant("flat", "fork_dip"), 7, 200.0);
+    assert!(fork.0.truth.suspension_fork);
+    assert!(fork.1.iter().any(|s| s.fork_dip_rad > 0.5_f64.to_radians()));
+}
