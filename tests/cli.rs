@@ -197,3 +197,54 @@ fn simulate_rejects_an_unknown_scenario_and_lists_the_known_ones() {
     let list = veloframe(&["scenarios"]);
     assert!(String::from_utf8_lossy(&list.stdout).contains("motor_2d"));
 }
+
+#[test]
+fn simulate_takes_a_physics_variant_and_records_it_in_the_truth() {
+    let (csv, truth) = (scratch("variant.csv"), scratch("variant.json"));
+    let out = veloframe(&[
+        "simulate",
+        "--scenario",
+        "flat",
+        "--variant",
+        "gps_speed",
+        "--duration",
+        "20",
+        "--out",
+        csv.to_str().expect("utf-8 path"),
+        "--truth",
+        truth.to_str().expect("utf-8 path"),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let truth: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(&truth).expect("truth written")).expect("JSON");
+    assert_eq!(truth["variant"], "gps_speed");
+    assert_eq!(truth["models"]["speed"], "gps1hz");
+    // The speed column holds the 1 Hz GPS speed: about one value a second.
+    let text = std::fs::read_to_string(&csv).expect("ride written");
+    let header: Vec<&str> = text.lines().next().expect("header").split(',').collect();
+    let column = header
+        .iter()
+        .position(|c| *c == "speed_mps")
+        .expect("speed column");
+    let speeds = text
+        .lines()
+        .skip(1)
+        .filter(|l| l.split(',').nth(column).is_some_and(|v| !v.is_empty()))
+        .count();
+    assert!((19..=21).contains(&speeds), "{speeds} speed values in 20 s");
+    let bad = veloframe(&[
+        "simulate",
+        "--scenario",
+        "flat",
+        "--variant",
+        "moon",
+        "--out",
+        "x.csv",
+    ]);
+    assert_eq!(bad.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("rider_sway"));
+}

@@ -15,7 +15,7 @@ veloframe — IMU mounting and bias estimation for e-bikes
 usage:
   veloframe estimate RIDE [--json] [--mode auto|2d|3d] [--method robust|paper]
                           [--settings SETTINGS.json] [--calibration-out CALIBRATION.json]
-  veloframe simulate --scenario NAME [--seed N] [--duration SECONDS] --out RIDE.csv [--truth TRUTH.json]
+  veloframe simulate --scenario NAME [--variant NAME] [--seed N] [--duration SECONDS] --out RIDE.csv [--truth TRUTH.json]
   veloframe apply --calibration CALIBRATION.json RIDE --out BIKE_FRAME.csv
   veloframe scenarios
   veloframe --version
@@ -350,7 +350,11 @@ fn print_summary(ride: &read::Ride, e: &Estimate) {
 }
 
 fn simulate(raw: &[String]) -> Result<(), CliError> {
-    let args = Args::parse(raw, &["scenario", "seed", "duration", "out", "truth"], &[])?;
+    let args = Args::parse(
+        raw,
+        &["scenario", "variant", "seed", "duration", "out", "truth"],
+        &[],
+    )?;
     if !args.positional.is_empty() {
         return Err(CliError::Usage(format!(
             "unexpected argument {:?}",
@@ -364,6 +368,14 @@ fn simulate(raw: &[String]) -> Result<(), CliError> {
         CliError::Usage(format!(
             "unknown scenario {name:?}; known: {}",
             veloframe::sim::Scenario::names().join(", ")
+        ))
+    })?;
+    let variant = args.value("variant").unwrap_or("baseline");
+    let scenario = scenario.with_variant(variant).ok_or_else(|| {
+        let known: Vec<&str> = veloframe::sim::variants().iter().map(|v| v.name).collect();
+        CliError::Usage(format!(
+            "unknown variant {variant:?}; known: {}",
+            known.join(", ")
         ))
     })?;
     let seed: u64 = parse_number(
@@ -394,7 +406,7 @@ fn simulate(raw: &[String]) -> Result<(), CliError> {
         write_file(truth, json.as_bytes())?;
     }
     eprintln!(
-        "simulated {name} seed {seed}: {} samples, {duration_s} s → {out}",
+        "simulated {name} ({variant}) seed {seed}: {} samples, {duration_s} s → {out}",
         ride.samples.len()
     );
     Ok(())
