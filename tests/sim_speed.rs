@@ -26,21 +26,30 @@ fn an_hour_long_ride_takes_a_few_seconds_in_release() {
     assert!(seconds < 5.0, "an hour of riding took {seconds} s");
 }
 
+/// Simulates an hour of `commute_hills` in a variant and prints the time (no timed assertion: the
+/// figures in docs/simulator.md come from here, with the command beside them).
+fn hour_in_variant(variant: &str) {
+    let scenario = Scenario::named("commute_hills")
+        .and_then(|s| s.with_variant(variant))
+        .expect("known");
+    let start = Instant::now();
+    let ride = simulate(&scenario, 1, 3600.0);
+    let seconds = start.elapsed().as_secs_f64();
+    println!(
+        "3600 s ride, {variant}: {} rows in {seconds:.2} s",
+        ride.samples.len()
+    );
+    assert_eq!(ride.samples.len(), 360_001);
+}
+
 #[test]
 #[ignore = "timing; run in release"]
 fn an_hour_long_ride_in_the_1khz_variant() {
-    // Prints the time only (no timed assertion): the figure in docs/simulator.md comes from here.
-    for variant in ["imu_1khz", "all_alternatives"] {
-        let scenario = Scenario::named("commute_hills")
-            .and_then(|s| s.with_variant(variant))
-            .expect("known");
-        let start = Instant::now();
-        let ride = simulate(&scenario, 1, 3600.0);
-        let seconds = start.elapsed().as_secs_f64();
-        println!(
-            "3600 s ride, {variant}: {} rows in {seconds:.2} s",
-            ride.samples.len()
-        );
-        assert_eq!(ride.samples.len(), 360_001);
-    }
+    hour_in_variant("imu_1khz");
+}
+
+#[test]
+#[ignore = "timing; run in release"]
+fn an_hour_long_ride_with_all_alternative_models() {
+    hour_in_variant("all_alternatives");
 }
