@@ -490,12 +490,12 @@ impl Physics {
         now
     }
 
-    /// The rear frame's motion at the start of the step.
-    fn frame_now(&mut self, effort: &Effort, inputs: &LateralInputs) -> FrameNow {
+    /// The rear frame's motion at the start of the step, on a road of slope angle `slope` (rad,
+    /// and its derivatives along the distance).
+    fn frame_now(&mut self, effort: &Effort, inputs: &LateralInputs, slope: [f64; 3]) -> FrameNow {
         let m = &self.motion;
         let (speed, accel) = (m.speed, effort.accel);
-        let [slope, slope_rate_per_m, slope_acc_per_m2] =
-            self.grade.slope_angle_with_derivatives(m.distance);
+        let [slope, slope_rate_per_m, slope_acc_per_m2] = slope;
         let lateral_rate = if m.balancing {
             inputs.derivative(0.0, &m.lateral)
         } else {
@@ -594,10 +594,10 @@ impl Physics {
         let t = j as f64 * self.dt;
         let slope = self
             .grade
-            .slope_angle_with_derivatives(self.motion.distance)[0];
-        let effort = self.effort(t, slope);
+            .slope_angle_with_derivatives(self.motion.distance);
+        let effort = self.effort(t, slope[0]);
         let inputs = self.lateral_inputs(&effort);
-        let frame = self.frame_now(&effort, &inputs);
+        let frame = self.frame_now(&effort, &inputs, slope);
         let (mount, specific_force_bf, angular_rate_bf_dps, lever_arm) = self.sensor_now(t, &frame);
         let before = self.snapshot(t, &effort, &frame);
         let state = want_state.then(|| {
