@@ -3,6 +3,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::models::{ModelChoice, Models};
+use crate::error::check_setting as check;
 
 /// How the sensor is attached.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -429,8 +430,6 @@ impl Scenario {
     }
 }
 
-use crate::error::check_setting as check;
-
 /// A `[low, high]` range with low <= high inside `limits`.
 fn range(
     field: &'static str,
@@ -503,5 +502,20 @@ mod tests {
         assert!(json.contains("\"mount\":\"handlebar\""));
         let back: Scenario = serde_json::from_str(&json).expect("parse");
         assert_eq!(back, s);
+    }
+
+    #[test]
+    fn models_round_trip_and_scenario_json_without_them_means_the_baseline() {
+        for name in ["drawn", "all_alternatives", "imu_1khz"] {
+            let s = Scenario::default().with_variant(name).expect("known");
+            let json = serde_json::to_string(&s).expect("serialise");
+            let back: Scenario = serde_json::from_str(&json).expect("parse");
+            assert_eq!(back, s, "{name}");
+        }
+        let mut value = serde_json::to_value(Scenario::default()).expect("serialise");
+        value.as_object_mut().expect("object").remove("models");
+        let old: Scenario = serde_json::from_value(value).expect("a scenario from before variants");
+        assert_eq!(old.models, ModelChoice::default());
+        assert_eq!(old.models.variant_name(), "baseline");
     }
 }
