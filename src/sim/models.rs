@@ -129,7 +129,7 @@ pub enum PitchModel {
     RoadFollowing,
     /// Plus tyre and frame compliance: nose-down 0.1–0.4° per m/s² of deceleration (a 2.4 Hz
     /// damped spring), and pitch from road unevenness under the two wheels (1–3 sinusoids of
-    /// 1.5–8 m wavelength, 3–10 mm amplitude in all).
+    /// 3–15 m wavelength, 2–6 mm amplitude in all (an ISO 8608 class A–B road)).
     Compliant,
 }
 

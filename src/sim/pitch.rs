@@ -45,10 +45,10 @@ struct Unevenness {
 impl Unevenness {
     fn draw(rng: &mut Rng) -> Self {
         let n = 1 + (rng.uniform01() * 3.0) as usize;
-        let total = rng.uniform(0.003, 0.010);
+        let total = rng.uniform(0.002, 0.006);
         let components = (0..n)
             .map(|_| {
-                let wavelength = rng.uniform(1.5, 8.0);
+                let wavelength = rng.uniform(3.0, 15.0);
                 (
                     total / n as f64,
                     std::f64::consts::TAU / wavelength,
