@@ -1,18 +1,20 @@
 //! Accuracy benchmark of the estimator on simulated rides (not a timed test).
 //!
 //! `cargo run --release --example accuracy [-- MINUTES [SEEDS]]` simulates every scenario of
-//! `veloframe::sim` with seeds 1..=SEEDS (default 15-minute rides, 8 seeds), runs both methods on
-//! each ride and prints one line per ride, then a summary per scenario and method: worst and
-//! median orientation error, rms error about bike x / y / z, coverage (share of rides whose error
-//! is within `orientation_bound_95_deg`), the worst error and remaining bias of `calibrated`
-//! rides, and the share of rides `calibrated`.
+//! `veloframe::sim` in every physics variant (`sim::variants()`: other sway, vibration, fork,
+//! lever-arm, bias, 1 kHz, GPS-speed, handlebar, grade and pitch models) with seeds 1..=SEEDS
+//! (default 15-minute rides, 8 seeds), runs both methods on each ride and prints one line per ride,
+//! then summaries per variant and per scenario for each method: worst and median orientation
+//! error, rms error about bike x / y / z, coverage (share of rides whose error is within
+//! `orientation_bound_95_deg`), the worst error and remaining bias of `calibrated` rides, the share
+//! of rides `calibrated`, and how many were flagged as turning with the handlebar.
 //!
-//! Environment: `ONLY=a,b` limits the scenarios; `SETTINGS='{json}'` overrides estimator
-//! settings; `VERBOSE=1` prints every ride's reasons and events.
+//! Environment: `ONLY=a,b` limits the scenarios, `VARIANTS=a,b` the variants; `SETTINGS='{json}'`
+//! overrides estimator settings; `VERBOSE=1` prints every ride's reasons and events.
 
 use veloframe::estimate::{Estimate, Estimator, Method, Settings, Status};
 use veloframe::frame::{angle_between_deg, from_rows};
-use veloframe::sim::{simulate, Scenario, Truth};
+use veloframe::sim::{simulate, variants, Scenario, Truth};
 use veloframe::STANDARD_GRAVITY_MPS2;
 
 /// One ride's result for one method.
@@ -207,52 +209,114 @@ fn summary_line(g: &Group) -> String {
     )
 }
 
+/// One ride's outcome with what it was.
+struct Ride {
+    scenario: &'static str,
+    variant: &'static str,
+    calibratable: bool,
+    handlebar: bool,
+    robust: Outcome,
+    paper: Outcome,
+}
+
+fn filter(var: &str, name: &str) -> bool {
+    std::env::var(var)
+        .ok()
+        .is_none_or(|o| o.split(',').any(|x| x == name))
+}
+
+fn simulate_all(minutes: f64, seeds: u64) -> Vec<Ride> {
+    let mut all = Vec::new();
+    for name in Scenario::names()
+        .iter()
+        .copied()
+        .filter(|n| filter("ONLY", n))
+    {
+        for variant in variants().iter().filter(|v| filter("VARIANTS", v.name)) {
+            // This variant only changes the handlebar phone: elsewhere it repeats the baseline.
+            if variant.name == "handlebar_ahead" && name != "handlebar_phone" {
+                continue;
+            }
+            let Some(scenario) = Scenario::named(name).and_then(|s| s.with_variant(variant.name))
+            else {
+                continue;
+            };
+            for seed in 1..=seeds {
+                let ride = simulate(&scenario, seed, minutes * 60.0);
+                let (_, robust) = run(Method::Robust, &ride);
+                let (_, paper) = run(Method::Paper, &ride);
+                println!(
+                    "{name:<16} {:<16} {seed:>3} | {} | {}",
+                    variant.name,
+                    cell(&robust),
+                    cell(&paper)
+                );
+                all.push(Ride {
+                    scenario: name,
+                    variant: variant.name,
+                    calibratable: ride.truth.expected_calibratable,
+                    handlebar: ride.truth.mount == "handlebar",
+                    robust,
+                    paper,
+                });
+            }
+        }
+    }
+    all
+}
+
+fn pick(r: &Ride, method: Method) -> &Outcome {
+    if method == Method::Robust {
+        &r.robust
+    } else {
+        &r.paper
+    }
+}
+
+fn print_groups(all: &[Ride], method: Method, by_variant: bool) {
+    let keys: Vec<&str> = if by_variant {
+        variants().iter().map(|v| v.name).collect()
+    } else {
+        Scenario::names().to_vec()
+    };
+    for key in keys {
+        let rides: Vec<&Ride> = all
+            .iter()
+            .filter(|r| (if by_variant { r.variant } else { r.scenario }) == key)
+            .collect();
+        let Some(first) = rides.first() else { continue };
+        let rigid: Vec<&Outcome> = if by_variant {
+            rides
+                .iter()
+                .filter(|r| r.calibratable && !r.handlebar)
+                .map(|r| pick(r, method))
+                .collect()
+        } else {
+            rides.iter().map(|r| pick(r, method)).collect()
+        };
+        let calibratable = !by_variant && first.calibratable || by_variant;
+        let handlebar_truth = !by_variant && first.handlebar;
+        let g = Group {
+            name: key,
+            method,
+            rows: rigid,
+            calibratable,
+            handlebar_truth,
+        };
+        println!("{}", summary_line(&g));
+    }
+}
+
 fn main() {
     let args: Vec<String> = std::env::args().collect();
     let minutes: f64 = args.get(1).and_then(|a| a.parse().ok()).unwrap_or(15.0);
     let seeds: u64 = args.get(2).and_then(|a| a.parse().ok()).unwrap_or(8);
-    let only = std::env::var("ONLY").ok();
-    let names: Vec<&str> = Scenario::names()
-        .iter()
-        .copied()
-        .filter(|n| {
-            only.as_deref()
-                .is_none_or(|o| o.split(',').any(|x| x == *n))
-        })
-        .collect();
-    println!(
-        "veloframe accuracy benchmark: {} scenarios × seeds 1..={seeds} × {minutes} min, both methods",
-        names.len()
-    );
+    println!("veloframe accuracy benchmark: scenarios × variants × seeds 1..={seeds} × {minutes} min, both methods");
     println!("per ride: error° [about bike x y z] ±bound95 bias_g t_orient status");
-    let mut all: Vec<(&str, bool, bool, Outcome, Outcome)> = Vec::new();
-    for name in &names {
-        let Some(scenario) = Scenario::named(name) else {
-            continue;
-        };
-        for seed in 1..=seeds {
-            let ride = simulate(&scenario, seed, minutes * 60.0);
-            let (_, robust) = run(Method::Robust, &ride);
-            let (_, paper) = run(Method::Paper, &ride);
-            println!(
-                "{name:<16} {seed:>3} | {} | {}",
-                cell(&robust),
-                cell(&paper)
-            );
-            let handlebar = ride.truth.mount == "handlebar";
-            all.push((
-                name,
-                ride.truth.expected_calibratable,
-                handlebar,
-                robust,
-                paper,
-            ));
-        }
-    }
-    println!();
-    println!(
+    let all = simulate_all(minutes, seeds);
+    let header = format!(
         "{:<16} {:<6} | {:>6} {:>6} | {:>5} {:>5} {:>5} | {:>5} | {:>6} {:>7} | {:>5} | {:>5} |",
-        "scenario",
+        "group",
         "method",
         "worst",
         "median",
@@ -266,33 +330,70 @@ fn main() {
         "hb"
     );
     for method in [Method::Robust, Method::Paper] {
-        let mut overall: Vec<&Outcome> = Vec::new();
-        for name in &names {
-            let rows: Vec<_> = all.iter().filter(|r| r.0 == *name).collect();
-            let Some(first) = rows.first() else { continue };
-            let outcomes: Vec<&Outcome> = rows
-                .iter()
-                .map(|r| if method == Method::Robust { &r.3 } else { &r.4 })
-                .collect();
-            if first.1 && !first.2 {
-                overall.extend(outcomes.iter().copied());
-            }
-            let g = Group {
-                name,
-                method,
-                rows: outcomes,
-                calibratable: first.1,
-                handlebar_truth: first.2,
-            };
-            println!("{}", summary_line(&g));
-        }
+        println!();
+        println!("Per variant (rigid frame mounts only: no loose mount, no handlebar phone, braking seen)");
+        println!("{header}");
+        print_groups(&all, method, true);
+        let rigid: Vec<&Outcome> = all
+            .iter()
+            .filter(|r| r.calibratable && !r.handlebar)
+            .map(|r| {
+                if method == Method::Robust {
+                    &r.robust
+                } else {
+                    &r.paper
+                }
+            })
+            .collect();
         let g = Group {
             name: "ALL rigid",
             method,
-            rows: overall,
+            rows: rigid,
             calibratable: true,
             handlebar_truth: false,
         };
         println!("{}", summary_line(&g));
+        println!();
+        println!("Per scenario (all variants)");
+        println!("{header}");
+        print_groups(&all, method, false);
+        let hb: Vec<&Ride> = all.iter().filter(|r| r.handlebar).collect();
+        let flagged = hb
+            .iter()
+            .filter(|r| {
+                if method == Method::Robust {
+                    r.robust.handlebar
+                } else {
+                    r.paper.handlebar
+                }
+            })
+            .count();
+        let false_flags = all
+            .iter()
+            .filter(|r| {
+                !r.handlebar
+                    && (if method == Method::Robust {
+                        r.robust.handlebar
+                    } else {
+                        r.paper.handlebar
+                    })
+            })
+            .count();
+        let never = all
+            .iter()
+            .filter(|r| {
+                !r.calibratable
+                    && (if method == Method::Robust {
+                        r.robust.status
+                    } else {
+                        r.paper.status
+                    }) == Status::Calibrated
+            })
+            .count();
+        println!(
+            "handlebar phones flagged: {flagged}/{}; other rides flagged: {false_flags}/{}; loose mounts or rides without braking calibrated: {never}",
+            hb.len(),
+            all.len() - hb.len()
+        );
     }
 }

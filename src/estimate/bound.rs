@@ -92,7 +92,8 @@ pub(crate) fn lateral_variance(
     n: u64,
 ) -> Option<f64> {
     let z = x.cross(y);
-    let gap = z.dot(&(sway * z)) - y.dot(&(sway * y));
+    // y is the quieter eigenvector, or (pitching at the cadence) the louder one: the gap counts.
+    let gap = (z.dot(&(sway * z)) - y.dot(&(sway * y))).abs();
     if n < 2 || gap <= 0.0 {
         return None;
     }

@@ -836,7 +836,7 @@ impl Estimator {
         let dirty = self.evidence.forward_dirty;
         match resolve(&mut self.evidence, &ctx) {
             Resolved::Solution(sol) => {
-                self.solution = sol;
+                self.solution = *sol;
                 if dirty {
                     self.mark_braking_outliers();
                 }

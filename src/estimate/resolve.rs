@@ -55,7 +55,7 @@ pub(crate) struct Context<'a> {
 
 /// The outcome of a solve.
 pub(crate) enum Resolved {
-    Solution(Solution),
+    Solution(Box<Solution>),
     /// The brakings from this index on point elsewhere than those before: restart with them.
     Remounted {
         keep_from: usize,
@@ -99,7 +99,7 @@ pub(crate) fn resolve(ev: &mut Evidence, ctx: &Context) -> Resolved {
     }
     biases(ev, ctx, &mut sol);
     sol.status = status(ev, ctx, &sol);
-    Resolved::Solution(sol)
+    Resolved::Solution(Box::new(sol))
 }
 
 /// The braking consensus changes only with a new braking (or a remount).
@@ -236,7 +236,7 @@ fn orientation(ev: &Evidence, ctx: &Context, fwd: &Forward, sol: &mut Solution) 
     let lateral = if !enough_sway {
         None
     } else if s.method == Method::Robust {
-        lateral_axis_from_sway(&x, &ev.sway_matrix, ev.sway_windows)
+        lateral_axis_from_sway(&x, &ev.sway_matrix, ev.sway_windows, &ctx.gravity_sf)
     } else {
         lateral_axis_paper(&x, &ev.tip_steer_sum).map(|y| (y, paper_lateral_spread(ev)))
     };

@@ -88,6 +88,7 @@ pub(crate) fn lateral_axis_from_sway(
     x: &Vec3,
     sway: &Matrix3<f64>,
     windows: u64,
+    gravity_sf: &Vec3,
 ) -> Option<(Vec3, f64)> {
     let helper = if x.x.abs() < 0.9 {
         Vec3::x()
@@ -116,8 +117,20 @@ pub(crate) fn lateral_axis_from_sway(
     if lmax <= 0.0 || !lmax.is_finite() {
         return None;
     }
-    let e = eig.eigenvectors.column(imin);
-    let y = (u * e[0] + v * e[1]).normalize();
+    // The sway's least-energy direction is y when the rotations about x and z dominate; pitching
+    // at the cadence (fork bob, a compliant frame) can make z the quieter one. The bike's y is
+    // level on average and z holds gravity: take the eigenvector more nearly ⊥ gravity.
+    let axis = |i: usize| {
+        let e = eig.eigenvectors.column(i);
+        (u * e[0] + v * e[1]).normalize()
+    };
+    let g = gravity_sf.normalize();
+    let (a, b) = (axis(imin), axis(imax));
+    let y = if a.dot(&g).abs() <= b.dot(&g).abs() {
+        a
+    } else {
+        b
+    };
     if !y.iter().all(|c| c.is_finite()) {
         return None;
     }
@@ -185,8 +198,8 @@ mod tests {
             s += re * re.transpose() + im * im.transpose();
         }
         let x_exact = x_sf;
-        let (y, _) = lateral_axis_from_sway(&x_exact, &s, 10).unwrap();
         let gravity = rt * Vec3::new(0.0, 0.0, 9.81) + Vec3::new(0.5, -1.0, 0.3);
+        let (y, _) = lateral_axis_from_sway(&x_exact, &s, 10, &gravity).unwrap();
         let est = rotation_3d(&x_exact, &y, &gravity);
         assert!(
             angle_between_deg(&est, &r) < 1e-6,
