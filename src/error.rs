@@ -1,4 +1,5 @@
-//! The crate's one error type. Every variant says what went wrong and where.
+//! The crate's one error type (every variant says what went wrong and where), and the one
+//! accumulator of [`Warning`]s ([`Warnings`]: a count and the first few locations per code).
 
 use std::fmt;
 
@@ -113,4 +114,101 @@ pub struct Warning {
     pub count: u64,
     /// The first few places it happened (at most a handful, not all `count`).
     pub first_locations: Vec<Location>,
+}
+
+/// At most this many locations are kept per warning kind.
+pub const MAX_WARNING_LOCATIONS: usize = 5;
+
+/// Longest value text kept in a [`Location`].
+const MAX_VALUE_CHARS: usize = 80;
+
+/// Builds a location, truncating the value to a readable length.
+pub(crate) fn location(
+    source: &str,
+    line: Option<u64>,
+    column: Option<&str>,
+    value: Option<&str>,
+) -> Location {
+    Location {
+        source: source.to_string(),
+        line,
+        column: column.map(str::to_string),
+        value: value.map(|v| {
+            if v.chars().count() > MAX_VALUE_CHARS {
+                let mut short: String = v.chars().take(MAX_VALUE_CHARS).collect();
+                short.push('…');
+                short
+            } else {
+                v.to_string()
+            }
+        }),
+    }
+}
+
+/// Collects warnings by code: a count and the first few locations of each kind.
+#[derive(Debug, Default, Clone)]
+pub(crate) struct Warnings {
+    list: Vec<Warning>,
+}
+
+impl Warnings {
+    /// Records one occurrence. The message is taken from the first occurrence of `code`.
+    pub(crate) fn add(&mut self, code: &str, message: impl FnOnce() -> String, at: Location) {
+        self.add_many(code, message, 1, Some(at));
+    }
+
+    /// Records `count` occurrences at once, with an optional location.
+    pub(crate) fn add_many(
+        &mut self,
+        code: &str,
+        message: impl FnOnce() -> String,
+        count: u64,
+        at: Option<Location>,
+    ) {
+        let index = match self.list.iter().position(|w| w.code == code) {
+            Some(i) => i,
+            None => {
+                self.list.push(Warning {
+                    code: code.to_string(),
+                    message: message(),
+                    count: 0,
+                    first_locations: Vec::new(),
+                });
+                self.list.len() - 1
+            }
+        };
+        let warning = &mut self.list[index];
+        warning.count += count;
+        if let Some(at) = at {
+            if warning.first_locations.len() < MAX_WARNING_LOCATIONS {
+                warning.first_locations.push(at);
+            }
+        }
+    }
+
+    /// A one-off note about the whole input (a unit inferred, a conversion made).
+    pub(crate) fn note(&mut self, code: &str, message: String, source: &str) {
+        self.add_many(
+            code,
+            || message,
+            1,
+            Some(location(source, None, None, None)),
+        );
+    }
+
+    /// The first warning recorded, for error messages that explain why nothing was left.
+    pub(crate) fn summary(&self) -> String {
+        match self.list.iter().find(|w| !w.first_locations.is_empty()) {
+            Some(w) => format!(
+                "; first problem: {} ({}× {}, e.g. at {})",
+                w.message, w.count, w.code, w.first_locations[0]
+            ),
+            None => String::new(),
+        }
+    }
+
+    /// All warnings, in the order their kinds were first seen.
+    pub(crate) fn into_vec(self) -> Vec<Warning> {
+        self.list
+    }
 }

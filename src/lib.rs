@@ -29,11 +29,14 @@
 #![deny(missing_docs)]
 
 pub mod analysis;
+pub mod atmosphere;
 pub mod error;
 pub mod estimate;
 pub mod frame;
+pub mod limits;
 pub mod live;
 pub mod read;
+pub mod report;
 pub mod sample;
 pub mod sim;
 pub mod wasm;

@@ -1,92 +1,18 @@
 //! The canonical ride CSV: the one format every part of veloframe writes and reads exactly.
 //!
 //! A header row, then one row per sample, comma-separated, columns in any order, extra columns
-//! ignored. Required: [`REQUIRED_COLUMNS`]; optional: [`OPTIONAL_COLUMNS`], where an empty cell
-//! means "no new value in this row". Numbers are written with Rust's shortest round-trip `f64`
-//! formatting, so write → read gives back bit-identical samples.
+//! ignored. Required: [`REQUIRED_COLUMNS`]; optional: [`super::OPTIONAL_COLUMNS`], where an empty
+//! cell means "no new value in this row".
+//!
+//! Reading is two steps so that the first can run on several cores: [`CanonicalLayout::parse_line`]
+//! turns one line into a [`LineOutcome`] (pure, no state), and [`CanonicalRows::accept`] takes the
+//! outcomes in file order (line numbers, warnings, the per-sample checks). The sequential
+//! [`super::CanonicalCsvReader`] and the parallel reader ([`super::parallel`]) share both.
 
-use std::io::{BufRead, Write};
-
-use super::check::{location, SampleChecker, Warnings};
+use super::check::SampleChecker;
+use super::columns::{MAX_LINE_BYTES, REQUIRED_COLUMNS};
+use crate::error::{location, Warnings};
 use crate::{Error, Result, Sample, Warning};
-
-/// Required columns of the canonical ride CSV, in the order the writer emits them.
-pub const REQUIRED_COLUMNS: [&str; 7] = [
-    "time_s",
-    "acc_x_mps2",
-    "acc_y_mps2",
-    "acc_z_mps2",
-    "gyro_x_dps",
-    "gyro_y_dps",
-    "gyro_z_dps",
-];
-
-/// Optional columns of the canonical ride CSV (empty cell = no new value in that row).
-pub const OPTIONAL_COLUMNS: [&str; 3] = ["speed_mps", "cadence_rpm", "pressure_pa"];
-
-/// Longest line accepted, bytes. Longer lines are skipped (and reported), so a corrupt file
-/// cannot make the reader hold an unbounded line in memory.
-pub const MAX_LINE_BYTES: usize = 64 * 1024;
-
-/// Writes samples as canonical ride CSV (header + one row per sample, `\n` line ends).
-///
-/// Every number is written with the shortest text that reads back to the same `f64`; `None`
-/// optional values are empty cells. Fails with [`Error::InvalidArgument`] on a non-finite value
-/// (the reader would reject it) and [`Error::Io`] when `out` fails.
-pub fn write_canonical_csv<W: Write>(samples: &[Sample], out: W) -> Result<()> {
-    let mut out = std::io::BufWriter::with_capacity(64 * 1024, out);
-    let io = |e: std::io::Error| Error::Io {
-        path: "canonical CSV output".into(),
-        message: e.to_string(),
-    };
-    let mut header = REQUIRED_COLUMNS.join(",");
-    for name in OPTIONAL_COLUMNS {
-        header.push(',');
-        header.push_str(name);
-    }
-    header.push('\n');
-    out.write_all(header.as_bytes()).map_err(io)?;
-    let mut row = String::with_capacity(256);
-    for (index, s) in samples.iter().enumerate() {
-        row.clear();
-        let values = [
-            Some(s.time_s),
-            Some(s.accelerometer_mps2[0]),
-            Some(s.accelerometer_mps2[1]),
-            Some(s.accelerometer_mps2[2]),
-            Some(s.gyroscope_dps[0]),
-            Some(s.gyroscope_dps[1]),
-            Some(s.gyroscope_dps[2]),
-            s.speed_mps,
-            s.cadence_rpm,
-            s.pressure_pa,
-        ];
-        for (column, value) in values.iter().enumerate() {
-            if column > 0 {
-                row.push(',');
-            }
-            if let Some(v) = value {
-                if !v.is_finite() {
-                    let name = REQUIRED_COLUMNS
-                        .iter()
-                        .chain(OPTIONAL_COLUMNS.iter())
-                        .nth(column)
-                        .copied()
-                        .unwrap_or("?");
-                    return Err(Error::InvalidArgument(format!(
-                        "write_canonical_csv: sample {index} has {name} = {v}; expected a finite number"
-                    )));
-                }
-                use std::fmt::Write as _;
-                // Writing into a String cannot fail.
-                let _ = write!(row, "{v}");
-            }
-        }
-        row.push('\n');
-        out.write_all(row.as_bytes()).map_err(io)?;
-    }
-    out.flush().map_err(io)
-}
 
 /// Where each canonical quantity sits among a file's columns.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -118,9 +44,14 @@ fn slot_of(name: &str) -> Slot {
 
 /// Splits a header line into trimmed, unquoted names.
 fn header_names(line: &[u8]) -> Vec<String> {
-    String::from_utf8_lossy(line)
-        .split(',')
-        .map(|c| c.trim().trim_matches('"').trim().to_string())
+    split_row(line)
+        .map(|c| {
+            String::from_utf8_lossy(c)
+                .trim()
+                .trim_matches('"')
+                .trim()
+                .to_string()
+        })
         .collect()
 }
 
@@ -132,164 +63,107 @@ pub(crate) fn is_canonical_header(line: &[u8]) -> bool {
         .all(|r| names.iter().any(|n| n == r))
 }
 
-/// Removes a UTF-8 byte-order mark and a trailing `\r`.
-fn clean_line(mut line: &[u8], first: bool) -> &[u8] {
+/// Removes a UTF-8 byte-order mark (on the first line) and a trailing `\r`.
+pub(crate) fn clean_line(mut line: &[u8], first: bool) -> &[u8] {
     if first {
         line = line.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(line);
     }
     line.strip_suffix(b"\r").unwrap_or(line)
 }
 
-fn is_skippable(line: &[u8]) -> bool {
+/// Blank and `#` comment lines carry no row.
+pub(crate) fn is_skippable(line: &[u8]) -> bool {
     let trimmed = line.trim_ascii_start();
     trimmed.is_empty() || trimmed[0] == b'#'
 }
 
 /// Parses a decimal number from bytes (surrounding spaces allowed). `inf`/`nan` parse (the
-/// checker rejects them with a precise warning).
+/// checker rejects them with a precise warning). `fast-float2` is correctly rounded like std and
+/// about twice as fast (`cargo run --release --example read_speed`).
 #[inline]
 pub(crate) fn parse_f64(cell: &[u8]) -> Option<f64> {
     fast_float2::parse::<f64, _>(cell.trim_ascii()).ok()
 }
 
-/// Streaming reader of the canonical ride CSV: memory stays proportional to one line.
-///
-/// Yields each accepted [`Sample`]; rows with problems are skipped and counted as warnings
-/// (see [`CanonicalCsvReader::finish`]). An `Err` item is fatal (an I/O error); iteration ends
-/// after it.
-///
-/// ```
-/// use veloframe::read::CanonicalCsvReader;
-/// let csv = "time_s,acc_x_mps2,acc_y_mps2,acc_z_mps2,gyro_x_dps,gyro_y_dps,gyro_z_dps,speed_mps\n\
-///            0,0,0,9.81,0,0,0,5.5\n0.01,0,0,9.81,0,0,0,\n";
-/// let mut reader = CanonicalCsvReader::new(csv.as_bytes(), "ride.csv").unwrap();
-/// let samples: Vec<_> = reader.by_ref().collect::<Result<_, _>>().unwrap();
-/// assert_eq!(samples.len(), 2);
-/// assert_eq!(samples[0].speed_mps, Some(5.5));
-/// assert_eq!(samples[1].speed_mps, None);
-/// assert!(reader.finish().is_empty());
-/// ```
-pub struct CanonicalCsvReader<R: BufRead> {
-    input: R,
-    source: String,
+/// The cells of one row: split on commas, except inside double quotes (`"a,b"` is one cell,
+/// quotes kept). Rows without a quote take the plain split, so numbers-only rows stay fast.
+fn split_row(line: &[u8]) -> impl Iterator<Item = &[u8]> {
+    let quoted = memchr::memchr(b'"', line).is_some();
+    let mut rest = Some(line);
+    std::iter::from_fn(move || {
+        let current = rest?;
+        let end = if quoted {
+            quoted_comma(current)
+        } else {
+            memchr::memchr(b',', current)
+        };
+        match end {
+            Some(i) => {
+                rest = Some(&current[i + 1..]);
+                Some(&current[..i])
+            }
+            None => {
+                rest = None;
+                Some(current)
+            }
+        }
+    })
+}
+
+/// The first comma outside double quotes.
+fn quoted_comma(bytes: &[u8]) -> Option<usize> {
+    let mut inside = false;
+    for (i, b) in bytes.iter().enumerate() {
+        match b {
+            b'"' => inside = !inside,
+            b',' if !inside => return Some(i),
+            _ => {}
+        }
+    }
+    None
+}
+
+/// What one line of a canonical CSV holds, before the checks that need the lines before it.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) enum LineOutcome {
+    /// A blank or `#` comment line: not a row.
+    Skip,
+    /// A line longer than [`MAX_LINE_BYTES`] (its length, bytes): a dropped row.
+    TooLong(usize),
+    /// A parsed row, not yet checked.
+    Row(Sample),
+    /// A required cell empty or a cell not a number: the column index and the cell's text.
+    BadCell { column: usize, text: String },
+    /// Fewer cells than the required columns need.
+    Short { cells: usize },
+}
+
+/// A canonical header's columns: which quantity each one holds.
+#[derive(Debug, Clone)]
+pub(crate) struct CanonicalLayout {
     slots: Vec<Slot>,
     names: Vec<String>,
     required_width: usize,
-    line_number: u64,
-    line: Vec<u8>,
-    checker: SampleChecker,
-    warnings: Warnings,
-    rows_seen: u64,
-    samples_accepted: u64,
-    done: bool,
 }
 
-/// Outcome of reading one line with a length limit.
-enum LineRead {
-    Line,
-    TooLong(usize),
-    End,
-}
-
-fn read_line_limited<R: BufRead>(input: &mut R, line: &mut Vec<u8>) -> std::io::Result<LineRead> {
-    line.clear();
-    let mut total = 0usize;
-    let mut any = false;
-    loop {
-        let buffer = match input.fill_buf() {
-            Ok(b) => b,
-            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => continue,
-            Err(e) => return Err(e),
-        };
-        if buffer.is_empty() {
-            return Ok(if !any {
-                LineRead::End
-            } else if total > MAX_LINE_BYTES {
-                LineRead::TooLong(total)
-            } else {
-                LineRead::Line
-            });
-        }
-        any = true;
-        let (chunk, found) = match memchr::memchr(b'\n', buffer) {
-            Some(i) => (&buffer[..i], Some(i + 1)),
-            None => (buffer, None),
-        };
-        if total + chunk.len() <= MAX_LINE_BYTES {
-            line.extend_from_slice(chunk);
-        }
-        total += chunk.len();
-        let used = found.unwrap_or(buffer.len());
-        input.consume(used);
-        if found.is_some() {
-            return Ok(if total > MAX_LINE_BYTES {
-                LineRead::TooLong(total)
-            } else {
-                LineRead::Line
-            });
-        }
-    }
-}
-
-impl<R: BufRead> CanonicalCsvReader<R> {
-    /// Reads the header (skipping blank and `#` comment lines and a byte-order mark) and checks
-    /// that every required column is there. Fails with [`Error::Parse`] when there is no header
-    /// or a required column is missing, naming the missing and the found columns.
-    pub fn new(mut input: R, source_name: &str) -> Result<Self> {
-        let mut line = Vec::new();
-        let mut line_number = 0u64;
-        let parse_error = |line: Option<u64>, value: Option<&str>, message: String| Error::Parse {
-            location: location(source_name, line, None, value),
-            message,
-        };
-        loop {
-            let read = read_line_limited(&mut input, &mut line).map_err(|e| Error::Io {
-                path: source_name.into(),
-                message: e.to_string(),
-            })?;
-            line_number += 1;
-            match read {
-                LineRead::End => {
-                    return Err(parse_error(
-                        None,
-                        None,
-                        "no header row: expected a line naming the columns, e.g. time_s,acc_x_mps2,…"
-                            .into(),
-                    ))
-                }
-                LineRead::TooLong(n) => {
-                    return Err(parse_error(
-                        Some(line_number),
-                        None,
-                        format!(
-                            "the header line is {n} bytes long (limit {MAX_LINE_BYTES}): not a ride CSV header"
-                        ),
-                    ))
-                }
-                LineRead::Line => {}
-            }
-            let cleaned = clean_line(&line, line_number == 1);
-            if !is_skippable(cleaned) {
-                break;
-            }
-        }
-        let cleaned = clean_line(&line, line_number == 1).to_vec();
-        let names = header_names(&cleaned);
+impl CanonicalLayout {
+    /// The layout of a header line (cleaned), or the error naming the missing columns.
+    pub(crate) fn from_header(line: &[u8], source: &str, line_number: u64) -> Result<Self> {
+        let names = header_names(line);
         let missing: Vec<&str> = REQUIRED_COLUMNS
             .iter()
             .copied()
             .filter(|r| !names.iter().any(|n| n == r))
             .collect();
         if !missing.is_empty() {
-            return Err(parse_error(
-                Some(line_number),
-                Some(&names.join(",")),
-                format!(
+            return Err(Error::Parse {
+                location: location(source, Some(line_number), None, Some(&names.join(","))),
+                message: format!(
                     "missing required column(s) {}: the canonical ride CSV needs {}",
                     missing.join(", "),
                     REQUIRED_COLUMNS.join(", ")
                 ),
-            ));
+            });
         }
         let mut slots: Vec<Slot> = names.iter().map(|n| slot_of(n)).collect();
         // A repeated name: the first column wins, later ones are ignored.
@@ -302,51 +176,25 @@ impl<R: BufRead> CanonicalCsvReader<R> {
             .iter()
             .rposition(|s| matches!(s, Slot::Time | Slot::Accelerometer(_) | Slot::Gyroscope(_)))
             .map_or(0, |i| i + 1);
-        Ok(CanonicalCsvReader {
-            input,
-            source: source_name.to_string(),
+        Ok(CanonicalLayout {
             slots,
             names,
             required_width,
-            line_number,
-            line,
-            checker: SampleChecker::new(source_name),
-            warnings: Warnings::default(),
-            rows_seen: 0,
-            samples_accepted: 0,
-            done: false,
         })
     }
 
-    /// Data rows read so far (accepted or not; blank and comment lines excluded).
-    pub fn rows_seen(&self) -> u64 {
-        self.rows_seen
-    }
-
-    /// Samples yielded so far.
-    pub fn samples_accepted(&self) -> u64 {
-        self.samples_accepted
-    }
-
-    /// Ends reading and returns the warnings: counts and first locations of skipped rows, gaps,
-    /// clipping. Call after the iterator is exhausted (rows not yet read are not examined).
-    pub fn finish(mut self) -> Vec<Warning> {
-        self.checker.finish(&mut self.warnings);
-        self.warnings.into_vec()
-    }
-
-    pub(crate) fn take_warnings(&mut self) -> Warnings {
-        self.checker.finish(&mut self.warnings);
-        std::mem::take(&mut self.warnings)
-    }
-
-    /// Parses the current line; `None` when the row was rejected (and recorded).
-    fn parse_row(&mut self) -> Option<Sample> {
-        let line_number = self.line_number;
-        let line = clean_line(&self.line, false);
+    /// Parses one data line (without its `\n`). Pure: the same line always gives the same outcome.
+    pub(crate) fn parse_line(&self, raw: &[u8]) -> LineOutcome {
+        if raw.len() > MAX_LINE_BYTES {
+            return LineOutcome::TooLong(raw.len());
+        }
+        let line = clean_line(raw, false);
+        if is_skippable(line) {
+            return LineOutcome::Skip;
+        }
         let mut sample = Sample::default();
         let mut cells = 0usize;
-        for (index, cell) in line.split(|b| *b == b',').enumerate() {
+        for (index, cell) in split_row(line).enumerate() {
             cells = index + 1;
             let Some(slot) = self.slots.get(index).copied() else {
                 break;
@@ -359,24 +207,10 @@ impl<R: BufRead> CanonicalCsvReader<R> {
                 continue;
             }
             let Some(value) = parse_f64(cell) else {
-                let column = &self.names[index];
-                let text = String::from_utf8_lossy(cell);
-                let message = if cell.trim_ascii().is_empty() {
-                    "rows dropped: a required cell is empty (expected a number)"
-                } else {
-                    "rows dropped: a cell is not a number (expected a decimal number such as -0.25 or 9.81)"
+                return LineOutcome::BadCell {
+                    column: index,
+                    text: String::from_utf8_lossy(cell).into_owned(),
                 };
-                let code = if cell.trim_ascii().is_empty() {
-                    "empty_required_cell"
-                } else {
-                    "bad_number"
-                };
-                self.warnings.add(
-                    code,
-                    || message.into(),
-                    location(&self.source, Some(line_number), Some(column), Some(&text)),
-                );
-                return None;
             };
             match slot {
                 Slot::Time => sample.time_s = value,
@@ -389,84 +223,120 @@ impl<R: BufRead> CanonicalCsvReader<R> {
             }
         }
         if cells < self.required_width {
-            let missing = (cells..self.required_width)
-                .find(|&i| self.slots[i] != Slot::Ignored)
-                .map_or_else(|| "?".to_string(), |i| self.names[i].clone());
-            self.warnings.add(
-                "short_row",
-                || {
-                    format!(
-                        "rows dropped: fewer cells than the header's {} columns",
-                        self.names.len()
-                    )
-                },
-                location(
-                    &self.source,
-                    Some(line_number),
-                    Some(&missing),
-                    Some(&format!("{cells} cells")),
-                ),
-            );
-            return None;
+            return LineOutcome::Short { cells };
         }
-        if self
-            .checker
-            .check(&mut sample, Some(line_number), &mut self.warnings)
-        {
-            Some(sample)
-        } else {
-            None
-        }
+        LineOutcome::Row(sample)
     }
 }
 
-impl<R: BufRead> Iterator for CanonicalCsvReader<R> {
-    type Item = Result<Sample>;
+/// The sequential half of reading: takes line outcomes in file order, records warnings and runs
+/// the per-sample checks. Memory stays constant whatever the number of rows.
+#[derive(Debug, Clone)]
+pub(crate) struct CanonicalRows {
+    layout: CanonicalLayout,
+    source: String,
+    checker: SampleChecker,
+    warnings: Warnings,
+    rows_seen: u64,
+    samples_accepted: u64,
+}
 
-    fn next(&mut self) -> Option<Result<Sample>> {
-        while !self.done {
-            let read = match read_line_limited(&mut self.input, &mut self.line) {
-                Ok(r) => r,
-                Err(e) => {
-                    self.done = true;
-                    return Some(Err(Error::Io {
-                        path: self.source.clone(),
-                        message: e.to_string(),
-                    }));
-                }
-            };
-            self.line_number += 1;
-            match read {
-                LineRead::End => {
-                    self.done = true;
+impl CanonicalRows {
+    pub(crate) fn new(layout: CanonicalLayout, source: &str) -> Self {
+        CanonicalRows {
+            layout,
+            source: source.to_string(),
+            checker: SampleChecker::new(source),
+            warnings: Warnings::default(),
+            rows_seen: 0,
+            samples_accepted: 0,
+        }
+    }
+
+    pub(crate) fn layout(&self) -> &CanonicalLayout {
+        &self.layout
+    }
+
+    /// The input's name, for locations.
+    pub(crate) fn source(&self) -> &str {
+        &self.source
+    }
+
+    /// Data rows seen so far (accepted or not; blank and comment lines excluded).
+    pub(crate) fn rows_seen(&self) -> u64 {
+        self.rows_seen
+    }
+
+    /// Samples accepted so far.
+    pub(crate) fn samples_accepted(&self) -> u64 {
+        self.samples_accepted
+    }
+
+    /// Takes the outcome of line `line_number`; the sample when the row is accepted.
+    pub(crate) fn accept(&mut self, outcome: LineOutcome, line_number: u64) -> Option<Sample> {
+        let source = &self.source;
+        let names = &self.layout.names;
+        match outcome {
+            LineOutcome::Skip => return None,
+            LineOutcome::TooLong(n) => self.warnings.add(
+                "line_too_long",
+                || format!("rows dropped: line longer than {MAX_LINE_BYTES} bytes"),
+                location(source, Some(line_number), None, Some(&format!("{n} bytes"))),
+            ),
+            LineOutcome::BadCell { column, text } => {
+                let empty = text.trim().is_empty();
+                let (code, message) = if empty {
+                    (
+                        "empty_required_cell",
+                        "rows dropped: a required cell is empty (expected a number)",
+                    )
+                } else {
+                    ("bad_number", "rows dropped: a cell is not a number (expected a decimal number such as -0.25 or 9.81)")
+                };
+                let at = location(source, Some(line_number), Some(&names[column]), Some(&text));
+                self.warnings.add(code, || message.into(), at);
+            }
+            LineOutcome::Short { cells } => {
+                let slots = &self.layout.slots;
+                let missing = (cells..self.layout.required_width)
+                    .find(|&i| slots[i] != Slot::Ignored)
+                    .map_or_else(|| "?".to_string(), |i| names[i].clone());
+                let message = || {
+                    format!(
+                        "rows dropped: fewer cells than the header's {} columns",
+                        names.len()
+                    )
+                };
+                let value = format!("{cells} cells");
+                let at = location(source, Some(line_number), Some(&missing), Some(&value));
+                self.warnings.add("short_row", message, at);
+            }
+            LineOutcome::Row(mut sample) => {
+                self.rows_seen += 1;
+                if !self
+                    .checker
+                    .check(&mut sample, Some(line_number), &mut self.warnings)
+                {
                     return None;
                 }
-                LineRead::TooLong(n) => {
-                    self.rows_seen += 1;
-                    self.warnings.add(
-                        "line_too_long",
-                        || format!("rows dropped: line longer than {MAX_LINE_BYTES} bytes"),
-                        location(
-                            &self.source,
-                            Some(self.line_number),
-                            None,
-                            Some(&format!("{n} bytes")),
-                        ),
-                    );
-                    continue;
-                }
-                LineRead::Line => {}
-            }
-            if is_skippable(clean_line(&self.line, false)) {
-                continue;
-            }
-            self.rows_seen += 1;
-            if let Some(sample) = self.parse_row() {
                 self.samples_accepted += 1;
-                return Some(Ok(sample));
+                return Some(sample);
             }
         }
+        self.rows_seen += 1;
         None
+    }
+
+    /// Ends reading: what only the whole input shows (clipping, pending gaps) is added, and the
+    /// warnings are handed over.
+    pub(crate) fn finish(&mut self) -> Warnings {
+        self.checker.finish(&mut self.warnings);
+        std::mem::take(&mut self.warnings)
+    }
+
+    /// [`CanonicalRows::finish`] as the public warning list.
+    pub(crate) fn finish_into_vec(&mut self) -> Vec<Warning> {
+        self.finish().into_vec()
     }
 }
 

@@ -1,105 +1,14 @@
-//! Warning collection and the per-sample checks every format shares: finite values, plausible
+//! The per-sample checks every format shares: finite values, plausible
 //! magnitudes, time order, gaps, and sensor clipping (saturation).
 
-use super::canonical::REQUIRED_COLUMNS;
-use crate::{Location, Sample, Warning, STANDARD_GRAVITY_MPS2};
-
-/// At most this many locations are kept per warning kind.
-pub const MAX_WARNING_LOCATIONS: usize = 5;
-
-/// Longest value text kept in a [`Location`].
-const MAX_VALUE_CHARS: usize = 80;
-
-/// Builds a location, truncating the value to a readable length.
-pub(crate) fn location(
-    source: &str,
-    line: Option<u64>,
-    column: Option<&str>,
-    value: Option<&str>,
-) -> Location {
-    Location {
-        source: source.to_string(),
-        line,
-        column: column.map(str::to_string),
-        value: value.map(|v| {
-            if v.chars().count() > MAX_VALUE_CHARS {
-                let mut short: String = v.chars().take(MAX_VALUE_CHARS).collect();
-                short.push('…');
-                short
-            } else {
-                v.to_string()
-            }
-        }),
-    }
-}
-
-/// Collects warnings by code: a count and the first few locations of each kind.
-#[derive(Debug, Default, Clone)]
-pub(crate) struct Warnings {
-    list: Vec<Warning>,
-}
-
-impl Warnings {
-    /// Records one occurrence. The message is taken from the first occurrence of `code`.
-    pub(crate) fn add(&mut self, code: &str, message: impl FnOnce() -> String, at: Location) {
-        self.add_many(code, message, 1, Some(at));
-    }
-
-    /// Records `count` occurrences at once, with an optional location.
-    pub(crate) fn add_many(
-        &mut self,
-        code: &str,
-        message: impl FnOnce() -> String,
-        count: u64,
-        at: Option<Location>,
-    ) {
-        let index = match self.list.iter().position(|w| w.code == code) {
-            Some(i) => i,
-            None => {
-                self.list.push(Warning {
-                    code: code.to_string(),
-                    message: message(),
-                    count: 0,
-                    first_locations: Vec::new(),
-                });
-                self.list.len() - 1
-            }
-        };
-        let warning = &mut self.list[index];
-        warning.count += count;
-        if let Some(at) = at {
-            if warning.first_locations.len() < MAX_WARNING_LOCATIONS {
-                warning.first_locations.push(at);
-            }
-        }
-    }
-
-    /// A one-off note about the whole input (a unit inferred, a conversion made).
-    pub(crate) fn note(&mut self, code: &str, message: String, source: &str) {
-        self.add_many(
-            code,
-            || message,
-            1,
-            Some(location(source, None, None, None)),
-        );
-    }
-
-    /// The first warning recorded, for error messages that explain why nothing was left.
-    pub(crate) fn summary(&self) -> String {
-        match self.list.iter().find(|w| !w.first_locations.is_empty()) {
-            Some(w) => format!(
-                "; first problem: {} ({}× {}, e.g. at {})",
-                w.message, w.count, w.code, w.first_locations[0]
-            ),
-            None => String::new(),
-        }
-    }
-
-    /// All warnings, in the order their kinds were first seen.
-    pub(crate) fn into_vec(self) -> Vec<Warning> {
-        self.list
-    }
-}
+use super::columns::REQUIRED_COLUMNS;
+use crate::error::{location, Warnings, MAX_WARNING_LOCATIONS};
+use crate::limits::{
+    is_plausible_pressure_pa, MAX_PLAUSIBLE_ACCELEROMETER_MPS2, MAX_PLAUSIBLE_CADENCE_RPM,
+    MAX_PLAUSIBLE_GYROSCOPE_DPS, MAX_PLAUSIBLE_SPEED_MPS, MIN_TIME_GAP_S, PLAUSIBLE_PRESSURE_PA,
+    TIME_GAP_TYPICAL_STEPS,
+};
+use crate::{Location, Sample, STANDARD_GRAVITY_MPS2};
 
 /// Names of the six IMU channels (canonical column names), for locations: the required canonical
 /// columns after `time_s`.
@@ -107,17 +16,6 @@ pub(crate) const IMU_COLUMNS: [&str; 6] = {
     let c = REQUIRED_COLUMNS;
     [c[1], c[2], c[3], c[4], c[5], c[6]]
 };
-
-/// Largest plausible accelerometer reading, m/s² (≈ 200 g; high-g sensors reach that, bikes don't).
-pub const MAX_PLAUSIBLE_ACCELEROMETER_MPS2: f64 = 2000.0;
-/// Largest plausible gyroscope reading, °/s (the widest MEMS ranges are ±4000 °/s).
-pub const MAX_PLAUSIBLE_GYROSCOPE_DPS: f64 = 10_000.0;
-/// Largest plausible bicycle speed, m/s (180 km/h).
-pub const MAX_PLAUSIBLE_SPEED_MPS: f64 = 50.0;
-/// Largest plausible crank cadence, rpm.
-pub const MAX_PLAUSIBLE_CADENCE_RPM: f64 = 300.0;
-/// Plausible barometric pressure range, Pa (about 12 km altitude to well below sea level).
-pub const PLAUSIBLE_PRESSURE_PA: (f64, f64) = (15_000.0, 120_000.0);
 
 /// Tracks one IMU axis for clipping: the largest magnitude seen and where it recurred.
 #[derive(Debug, Default, Clone)]
@@ -285,7 +183,7 @@ impl SampleChecker {
             clear(
                 "pressure_pa",
                 v,
-                (PLAUSIBLE_PRESSURE_PA.0..=PLAUSIBLE_PRESSURE_PA.1).contains(&v),
+                is_plausible_pressure_pa(v),
                 &mut sample.pressure_pa,
             );
         }
@@ -340,7 +238,7 @@ impl SampleChecker {
         let mut steps: Vec<f64> = self.learning.iter().map(|s| s.0).collect();
         steps.sort_by(f64::total_cmp);
         let median = steps[steps.len() / 2];
-        let threshold = (5.0 * median).max(0.1);
+        let threshold = (TIME_GAP_TYPICAL_STEPS * median).max(MIN_TIME_GAP_S);
         self.gap_threshold_s = Some(threshold);
         for (dt, t, line) in std::mem::take(&mut self.learning) {
             if dt > threshold {

@@ -3,12 +3,12 @@
 //! [`ParsedTable`]: its columns in canonical units (the accelerometer's unit may still be open,
 //! see [`ParsedTable::accelerations`]).
 
-use super::canonical::MAX_LINE_BYTES;
-use super::check::{location, Warnings};
+use super::columns::MAX_LINE_BYTES;
 use super::units::{
     accepted_units, file_context, recognise, AccelerationKind, ColumnMeaning, Quantity,
     SpeedSource, Unit,
 };
+use crate::error::{location, Warnings};
 use crate::{Error, Result};
 
 /// Which program a table looks like it came from.

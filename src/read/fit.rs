@@ -8,11 +8,12 @@
 //! rather than a crate: it needs none of a full profile, and applying the 3-axis calibration is
 //! left to the application by the FIT SDK anyway.
 
-use super::check::{location, SampleChecker, Warnings};
+use super::check::SampleChecker;
 use super::merge::{self, Events, Series3, Streams};
+use super::ride::{finish_ride, parse_error, Ride};
 use super::units::SpeedSource;
-use super::Ride;
-use super::{finish_ride, parse_error};
+use crate::atmosphere::pressure_from_altitude_pa;
+use crate::error::{location, Warnings};
 use crate::{Error, Result, STANDARD_GRAVITY_MPS2};
 
 const RECORD: u16 = 20;
@@ -296,13 +297,11 @@ pub(crate) fn read_fit(bytes: &[u8], source: &str) -> Result<Ride> {
         source,
     );
     if pressure.time_s.is_empty() && !altitude.time_s.is_empty() {
-        // Standard atmosphere (ICAO): p = 101325 (1 − 2.25577e-5 h)^5.25588.
+        // Standard atmosphere (ISA), the crate's one barometric formula.
         pressure.source = source.to_string();
         for (t, h) in altitude.time_s.iter().zip(&altitude.values) {
             pressure.time_s.push(t - t0);
-            pressure
-                .values
-                .push(101_325.0 * (1.0 - 2.255_77e-5 * h).powf(5.255_88));
+            pressure.values.push(pressure_from_altitude_pa(*h));
         }
         warnings.note(
             "pressure_from_altitude",

@@ -3,9 +3,9 @@
 //! accelerometer's times; speed, cadence and pressure become "new value" events on the first
 //! IMU sample at or after their own time.
 
-use super::check::{location, Warnings};
 use super::dialect::{median_norm, ParsedTable};
 use super::units::{AccelerationKind, SpeedSource};
+use crate::error::{location, Warnings};
 use crate::{Error, Result, Sample, STANDARD_GRAVITY_MPS2};
 
 /// A 3-axis stream in canonical units, with the line (when known) of each value.

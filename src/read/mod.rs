@@ -10,100 +10,42 @@
 //! so. Fatal problems are [`Error::Parse`] with a [`crate::Location`] and what was expected.
 
 mod canonical;
+mod canonical_reader;
+mod canonical_write;
 mod check;
+mod columns;
 mod dialect;
 mod fit;
 mod merge;
+mod parallel;
+mod ride;
+mod sniff;
+mod stream;
 mod units;
 
-pub use canonical::{
-    write_canonical_csv, CanonicalCsvReader, MAX_LINE_BYTES, OPTIONAL_COLUMNS, REQUIRED_COLUMNS,
-};
-pub use check::{
+pub use canonical_reader::CanonicalCsvReader;
+pub use canonical_write::write_canonical_csv;
+pub use columns::{MAX_LINE_BYTES, OPTIONAL_COLUMNS, REQUIRED_COLUMNS};
+pub use ride::{Channels, Ride, RideSummary};
+pub use stream::{stream_ride, StreamOptions};
+// The limits' home is `crate::limits`; re-exported here where readers have always found them.
+pub use crate::error::MAX_WARNING_LOCATIONS;
+pub use crate::limits::{
     MAX_PLAUSIBLE_ACCELEROMETER_MPS2, MAX_PLAUSIBLE_CADENCE_RPM, MAX_PLAUSIBLE_GYROSCOPE_DPS,
-    MAX_PLAUSIBLE_SPEED_MPS, MAX_WARNING_LOCATIONS, PLAUSIBLE_PRESSURE_PA,
+    MAX_PLAUSIBLE_SPEED_MPS, PLAUSIBLE_PRESSURE_PA,
 };
 
-use check::{location, SampleChecker, Warnings};
+use check::SampleChecker;
 use dialect::{Flavour, ParsedTable};
-use serde::{Deserialize, Serialize};
+use ride::{finish_ride, parse_error};
+use sniff::{binary_reason, first_content_line, is_zip, UNKNOWN_FORMAT};
 
-use crate::{Error, Result, Sample, Warning};
+use crate::error::{location, Warnings};
+use crate::{Error, Result};
 
 /// Largest uncompressed size accepted for a ZIP's files together, bytes (a guard against
 /// decompression bombs; a 1-hour 100 Hz phone export is ≈ 100 MB).
 pub const MAX_ZIP_UNPACKED_BYTES: u64 = 512 * 1024 * 1024;
-
-/// Which optional channels a ride has.
-#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
-pub struct Channels {
-    /// At least one sample carries a speed reading.
-    pub has_speed: bool,
-    /// At least one sample carries a cadence reading.
-    pub has_cadence: bool,
-    /// At least one sample carries a pressure reading.
-    pub has_pressure: bool,
-    /// Where speed comes from: `"wheel"`, `"gps"` or `"none"`.
-    pub speed_source: String,
-}
-
-impl Channels {
-    fn of(samples: &[Sample], speed_source: &str) -> Self {
-        let has_speed = samples.iter().any(|s| s.speed_mps.is_some());
-        Channels {
-            has_speed,
-            has_cadence: samples.iter().any(|s| s.cadence_rpm.is_some()),
-            has_pressure: samples.iter().any(|s| s.pressure_pa.is_some()),
-            speed_source: if has_speed { speed_source } else { "none" }.to_string(),
-        }
-    }
-}
-
-/// A decoded ride: samples in canonical units on one timeline, and what happened on the way.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct Ride {
-    /// The samples, strictly increasing in time.
-    pub samples: Vec<Sample>,
-    /// Recoverable problems and conversions worth knowing (inferred units, dropped rows...).
-    pub warnings: Vec<Warning>,
-    /// The format read: `"canonical_csv"`, `"csv"`, `"phyphox"`, `"sensor_logger"` or `"fit"`.
-    pub format: String,
-    /// The name given for the input (for a multi-file export, the accelerometer's file).
-    pub source_name: String,
-    /// Which optional channels exist.
-    pub channels: Channels,
-}
-
-fn parse_error(source: &str, message: impl Into<String>) -> Error {
-    Error::Parse {
-        location: location(source, None, None, None),
-        message: message.into(),
-    }
-}
-
-fn is_zip(bytes: &[u8]) -> bool {
-    bytes.starts_with(b"PK\x03\x04") || bytes.starts_with(b"PK\x05\x06")
-}
-
-/// Why bytes are not text, if they are not: a NUL byte or invalid UTF-8 near the start.
-fn binary_reason(bytes: &[u8]) -> Option<String> {
-    let head = &bytes[..bytes.len().min(64 * 1024)];
-    if let Some(i) = memchr::memchr(0, head) {
-        return Some(format!("a NUL byte at offset {i}"));
-    }
-    match std::str::from_utf8(head) {
-        Ok(_) => None,
-        // A multi-byte character cut by the 64 KiB window is fine.
-        Err(e) if e.error_len().is_none() => None,
-        Err(e) => Some(format!(
-            "bytes that are not UTF-8 text at offset {}",
-            e.valid_up_to()
-        )),
-    }
-}
-
-const UNKNOWN_FORMAT: &str = "expected a ride CSV (a header row, then one row per sample), \
-     a FIT file, or a ZIP of a phyphox / Sensor Logger export";
 
 /// Reads one ride file, sniffing its format: FIT, ZIP (a phone export), the canonical ride CSV
 /// (read streaming), or another CSV dialect (delimiter, units and column names recognised).
@@ -132,18 +74,6 @@ pub fn read_ride(bytes: &[u8], source_name: &str) -> Result<Ride> {
     read_tables(&[(source_name, bytes)], source_name)
 }
 
-/// The first line that is neither blank nor a `#` comment, without BOM and `\r`.
-fn first_content_line(bytes: &[u8]) -> Option<&[u8]> {
-    let bytes = bytes.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(bytes);
-    bytes
-        .split(|b| *b == b'\n')
-        .map(|l| l.strip_suffix(b"\r").unwrap_or(l))
-        .find(|l| {
-            let t = l.trim_ascii_start();
-            !t.is_empty() && t[0] != b'#'
-        })
-}
-
 fn read_canonical(bytes: &[u8], source_name: &str) -> Result<Ride> {
     let mut reader = CanonicalCsvReader::new(bytes, source_name)?;
     let mut samples = Vec::with_capacity(bytes.len() / 60);
@@ -160,35 +90,6 @@ fn read_canonical(bytes: &[u8], source_name: &str) -> Result<Ride> {
         "wheel",
         rows,
     )
-}
-
-fn finish_ride(
-    samples: Vec<Sample>,
-    warnings: Warnings,
-    format: &str,
-    source_name: &str,
-    speed_source: &str,
-    rows_seen: u64,
-) -> Result<Ride> {
-    if samples.is_empty() {
-        let message = if rows_seen == 0 {
-            "the file has a header but no data rows: expected one row per sample after the header"
-                .to_string()
-        } else {
-            format!(
-                "no valid data rows: all {rows_seen} rows were dropped{}",
-                warnings.summary()
-            )
-        };
-        return Err(parse_error(source_name, message));
-    }
-    Ok(Ride {
-        channels: Channels::of(&samples, speed_source),
-        samples,
-        warnings: warnings.into_vec(),
-        format: format.to_string(),
-        source_name: source_name.to_string(),
-    })
 }
 
 /// Expands a ZIP into its files (directories skipped).
@@ -428,17 +329,4 @@ fn sensor_logger_platform(bytes: &[u8]) -> Option<String> {
 /// Errors from files in an export that are not data tables (a metadata file without a header).
 fn is_unusable_metadata(error: &Error) -> bool {
     matches!(error, Error::Parse { message, .. } if message.starts_with("no header row"))
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn binary_and_text_are_told_apart() {
-        assert!(binary_reason(b"time_s,acc\n1,2\n").is_none());
-        assert!(binary_reason(b"ab\0cd").is_some());
-        assert!(binary_reason(&[0xff, 0xfe, 0x41]).is_some());
-        assert!(binary_reason("Zeit (s);Beschleunigung ä\n".as_bytes()).is_none());
-    }
 }
