@@ -84,14 +84,13 @@ fn detect_delimiter(header: &str) -> u8 {
     }
 }
 
-/// Parses a number cell; with `decimal_comma`, `1,25` means 1.25.
+/// Parses a number cell; with `decimal_comma`, `1,25` means 1.25. A quoted cell's comma is
+/// always a decimal comma (`"1,25"` in a comma-separated file: the quotes say it is one cell).
 fn parse_number(cell: &str, decimal_comma: bool) -> Option<f64> {
     let t = cell.trim();
-    let t = t
-        .strip_prefix('"')
-        .and_then(|s| s.strip_suffix('"'))
-        .unwrap_or(t)
-        .trim();
+    let unquoted = t.strip_prefix('"').and_then(|s| s.strip_suffix('"'));
+    let decimal_comma = decimal_comma || unquoted.is_some();
+    let t = unquoted.unwrap_or(t).trim();
     if decimal_comma && t.contains(',') {
         t.replace(',', ".").parse().ok()
     } else {

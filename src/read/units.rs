@@ -339,6 +339,11 @@ pub(crate) fn recognise(
             }
         }
     }
+    // A unit as the last word(s): "acc_x_mps2", "time_ms", "speed km/h", "ax_g", "gx_rad_s",
+    // "timestamp_s". Tried before the bare name so that a stated unit is never lost.
+    if let Some(meaning) = with_unit_suffix(header, context) {
+        return Ok(Some(meaning));
+    }
     let squashed = squash(header);
     if let Some(quantity) = quantity_of_stem(&squashed, context) {
         let unit = match quantity {
@@ -348,20 +353,33 @@ pub(crate) fn recognise(
         };
         return Ok(Some(ColumnMeaning { quantity, unit }));
     }
-    // A unit as the last word: "acc_x_mps2", "time_ms", "speed km/h", "ax_g".
+    Ok(None)
+}
+
+/// A name whose last word or words are a unit: split at each `_`, space or `-` from the right,
+/// the unit's own separators read as `/` (`rad_s` = rad/s, `m_s2` = m/s²).
+fn with_unit_suffix(header: &str, context: FileContext) -> Option<ColumnMeaning> {
     let lower = header.to_lowercase();
-    if let Some(split) = lower.rfind(['_', ' ', '-']) {
+    let separators = lower
+        .char_indices()
+        .rev()
+        .filter(|(_, c)| matches!(c, '_' | ' ' | '-'))
+        .map(|(i, _)| i);
+    for split in separators {
         let (name, unit_text) = (&lower[..split], &lower[split + 1..]);
-        if let Some(quantity) = quantity_of_stem(&squash(name), context) {
-            if let Some(unit) = unit_for(quantity, unit_text) {
-                return Ok(Some(ColumnMeaning {
-                    quantity,
-                    unit: Some(unit),
-                }));
-            }
+        let Some(quantity) = quantity_of_stem(&squash(name), context) else {
+            continue;
+        };
+        let unit = unit_for(quantity, unit_text)
+            .or_else(|| unit_for(quantity, &unit_text.replace(['_', ' ', '-'], "/")));
+        if let Some(unit) = unit {
+            return Some(ColumnMeaning {
+                quantity,
+                unit: Some(unit),
+            });
         }
     }
-    Ok(None)
+    None
 }
 
 #[cfg(test)]
@@ -398,9 +416,15 @@ mod tests {
         assert_eq!(q("Gyroscope z (rad/s)"), Some((gyro(2), Some("rad/s"))));
         assert_eq!(q("gyro_x_dps"), Some((gyro(0), Some("°/s"))));
         assert_eq!(q("gyro_x [deg/s]"), Some((gyro(0), Some("°/s"))));
+        assert_eq!(q("gx_rad_s"), Some((gyro(0), Some("rad/s"))));
+        assert_eq!(q("gyro_y_rad_s"), Some((gyro(1), Some("rad/s"))));
+        assert_eq!(q("gyro_z_deg_s"), Some((gyro(2), Some("°/s"))));
+        assert_eq!(q("acc_x_m_s2"), Some((acc(0, Unknown), Some("m/s²"))));
         let time = Quantity::Time { elapsed: false };
         assert_eq!(q("t"), Some((time, None)));
         assert_eq!(q("timestamp_ms"), Some((time, Some("ms"))));
+        assert_eq!(q("timestamp_s"), Some((time, Some("s"))));
+        assert_eq!(q("timestamp"), Some((time, None)));
         assert_eq!(q("Time (s)"), Some((time, Some("s"))));
         assert_eq!(q("time_us"), Some((time, Some("µs"))));
         assert_eq!(q("time (µs)"), Some((time, Some("µs"))));
