@@ -21,6 +21,9 @@ mod parallel;
 mod ride;
 mod sniff;
 mod stream;
+mod table_layout;
+mod table_rows;
+mod table_units;
 mod units;
 
 pub use canonical_reader::CanonicalCsvReader;
