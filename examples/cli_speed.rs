@@ -6,14 +6,15 @@
 //! ```text
 //! cargo build --release && cargo run --release --example cli_speed
 //! ```
-//! The rides are written once to `target/cli-speed/` and reused. Runs on Unix (it reads the
-//! children's peak memory with `wait4`).
+//! The rides are written once (by `veloframe simulate`) to `target/cli-speed/` and reused. Runs
+//! on Linux (it reads each child's peak resident memory with `wait4`; that figure includes this
+//! process's own few MB, which it starts from at the spawn).
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::Instant;
 
-use veloframe::{read, sim};
+use veloframe::sim;
 
 const RUNS: usize = 7;
 
@@ -30,22 +31,24 @@ fn veloframe_binary() -> PathBuf {
     bin
 }
 
-fn write_ride(path: &Path, scenario: &str, seed: u64, duration_s: f64) {
+/// Writes a ride with `veloframe simulate` (in another process, so that this one stays small:
+/// on Linux a child's peak-memory figure starts from its parent's at the spawn).
+fn write_ride(bin: &Path, path: &Path, scenario: &str, seed: u64, duration_s: f64) {
     if path.exists() {
         return;
     }
-    let ride = sim::simulate(
-        &sim::Scenario::named(scenario).expect("scenario"),
-        seed,
-        duration_s,
-    );
-    let mut csv = Vec::new();
-    read::write_canonical_csv(&ride.samples, &mut csv).expect("csv");
-    std::fs::write(path, csv).expect("write ride");
+    let status = Command::new(bin)
+        .args(["simulate", "--scenario", scenario, "--seed", &seed.to_string()])
+        .args(["--duration", &duration_s.to_string(), "--out"])
+        .arg(path)
+        .stderr(Stdio::null())
+        .status()
+        .expect("veloframe simulate runs");
+    assert!(status.success(), "veloframe simulate failed");
 }
 
-/// Runs the command once: wall time, s, and the child's peak resident set, bytes.
-fn run_once(bin: &Path, args: &[String]) -> (f64, u64) {
+/// One run: wall time, s; CPU time (user + system), s; the child's peak resident set, bytes.
+fn run_once(bin: &Path, args: &[String]) -> (f64, f64, u64) {
     let started = Instant::now();
     let child = Command::new(bin)
         .args(args)
@@ -62,27 +65,33 @@ fn run_once(bin: &Path, args: &[String]) -> (f64, u64) {
     let wall_s = started.elapsed().as_secs_f64();
     assert_eq!(waited, pid, "wait4");
     assert!(libc::WIFEXITED(status), "veloframe did not exit normally");
+    let seconds = |t: libc::timeval| t.tv_sec as f64 + t.tv_usec as f64 * 1e-6;
+    let cpu_s = seconds(usage.ru_utime) + seconds(usage.ru_stime);
     // ru_maxrss is in KiB on Linux.
-    (wall_s, usage.ru_maxrss as u64 * 1024)
+    (wall_s, cpu_s, usage.ru_maxrss as u64 * 1024)
 }
 
 fn measure(label: &str, bin: &Path, args: &[String], shown: &str) {
     run_once(bin, args);
     let mut walls = Vec::with_capacity(RUNS);
+    let mut cpus = Vec::with_capacity(RUNS);
     let mut peak = 0u64;
     for _ in 0..RUNS {
-        let (wall_s, rss) = run_once(bin, args);
+        let (wall_s, cpu_s, rss) = run_once(bin, args);
         walls.push(wall_s);
+        cpus.push(cpu_s);
         peak = peak.max(rss);
     }
     walls.sort_by(f64::total_cmp);
+    cpus.sort_by(f64::total_cmp);
     println!(
-        "{label}: wall median {:.3} s (min {:.3}, max {:.3}, {RUNS} runs), peak RSS {:.1} MB\n    veloframe {}",
+        "{label}: wall median {:.3} s (min {:.3}, max {:.3}, {RUNS} runs), CPU median {:.3} s, \
+         peak RSS {:.1} MB\n    veloframe {shown}",
         walls[RUNS / 2],
         walls[0],
         walls[RUNS - 1],
+        cpus[RUNS / 2],
         peak as f64 / 1e6,
-        shown
     );
 }
 
@@ -92,21 +101,23 @@ fn main() {
     std::fs::create_dir_all(&dir).expect("target/cli-speed");
     let one_hour = dir.join("ride-1h.csv");
     let four_hours = dir.join("ride-4h.csv");
-    write_ride(&one_hour, "commute_hills", 1, 3600.0);
-    write_ride(&four_hours, "commute_hills", 2, 4.0 * 3600.0);
+    write_ride(&bin, &one_hour, "commute_hills", 1, 3600.0);
+    write_ride(&bin, &four_hours, "commute_hills", 2, 4.0 * 3600.0);
     let mut batch = Vec::new();
     for k in 0..100u64 {
         let path = dir.join(format!("ride-15min-{k:03}.csv"));
         let scenario = sim::Scenario::names()[k as usize % 13];
-        write_ride(&path, scenario, k + 1, 900.0);
+        write_ride(&bin, &path, scenario, k + 1, 900.0);
         batch.push(path.to_string_lossy().into_owned());
     }
     let size_mb = |p: &Path| std::fs::metadata(p).map_or(0.0, |m| m.len() as f64 / 1e6);
+    let load = std::fs::read_to_string("/proc/loadavg").unwrap_or_default();
     println!(
-        "rides: 1 h {:.1} MB, 4 h {:.1} MB, 100 × 15 min; {} cores",
+        "rides: 1 h {:.1} MB, 4 h {:.1} MB, 100 × 15 min; {} cores; load average {}",
         size_mb(&one_hour),
         size_mb(&four_hours),
-        std::thread::available_parallelism().map_or(1, |n| n.get())
+        std::thread::available_parallelism().map_or(1, |n| n.get()),
+        load.split_whitespace().take(3).collect::<Vec<_>>().join(" ")
     );
     let path = |p: &Path| p.to_string_lossy().into_owned();
     for jobs in ["1", "2"] {

@@ -146,7 +146,42 @@ impl SampleChecker {
                 return false;
             }
         }
-        // Absurd optional values: that value is removed, the IMU row kept.
+        self.clear_implausible_optional(sample, line, warnings);
+        // Time order.
+        let t = sample.time_s;
+        if let Some(last) = self.last_time_s {
+            if t == last {
+                warnings.add(
+                    "duplicate_time",
+                    || "rows dropped: the time equals the previous row's (expected strictly increasing time_s)".into(),
+                    self.at(line, "time_s", t),
+                );
+                return false;
+            }
+            if t < last {
+                warnings.add(
+                    "time_backwards",
+                    || "rows dropped: the time is earlier than the previous row's (expected strictly increasing time_s)".into(),
+                    self.at(line, "time_s", t),
+                );
+                return false;
+            }
+            self.see_step(t - last, t, line, warnings);
+        }
+        self.last_time_s = Some(t);
+        for (i, value) in imu.iter().enumerate() {
+            self.clip[i].see(*value, line);
+        }
+        true
+    }
+
+    /// Absurd optional values: that value is removed (and reported), the IMU row kept.
+    fn clear_implausible_optional(
+        &self,
+        sample: &mut Sample,
+        line: Option<u64>,
+        warnings: &mut Warnings,
+    ) {
         let mut clear = |column: &str, value: f64, ok: bool, slot: &mut Option<f64>| {
             if !ok {
                 warnings.add(
@@ -187,32 +222,6 @@ impl SampleChecker {
                 &mut sample.pressure_pa,
             );
         }
-        // Time order.
-        let t = sample.time_s;
-        if let Some(last) = self.last_time_s {
-            if t == last {
-                warnings.add(
-                    "duplicate_time",
-                    || "rows dropped: the time equals the previous row's (expected strictly increasing time_s)".into(),
-                    self.at(line, "time_s", t),
-                );
-                return false;
-            }
-            if t < last {
-                warnings.add(
-                    "time_backwards",
-                    || "rows dropped: the time is earlier than the previous row's (expected strictly increasing time_s)".into(),
-                    self.at(line, "time_s", t),
-                );
-                return false;
-            }
-            self.see_step(t - last, t, line, warnings);
-        }
-        self.last_time_s = Some(t);
-        for (i, value) in imu.iter().enumerate() {
-            self.clip[i].see(*value, line);
-        }
-        true
     }
 
     fn see_step(&mut self, dt: f64, t: f64, line: Option<u64>, warnings: &mut Warnings) {

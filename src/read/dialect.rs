@@ -229,7 +229,9 @@ pub(crate) fn parse_table(
         return Ok(None);
     };
     let rows = table_rows::read_rows(lines, &header, &layout, source, warnings);
-    Ok(Some(table_units::to_table(rows, &header, &layout, flavour, source, warnings)))
+    Ok(Some(table_units::to_table(
+        rows, &header, &layout, flavour, source, warnings,
+    )))
 }
 
 /// The factor to seconds for a time column without a unit, and why.

@@ -354,23 +354,24 @@ fn sort_series(series: &mut Series3) {
     series.lines = order.iter().map(|&i| series.lines[i]).collect();
 }
 
-fn decode(bytes: &[u8], source: &str, warnings: &mut Warnings) -> Result<Decoded> {
+/// Where the data records end, and whether the file is cut short (its CRC checked when not).
+fn data_end(bytes: &[u8], source: &str, warnings: &mut Warnings) -> Result<(usize, bool)> {
     let header_size = bytes[0] as usize;
     let data_size = u32::from_le_bytes([bytes[4], bytes[5], bytes[6], bytes[7]]) as usize;
     if bytes.len() < header_size {
         return Err(parse_error(source, "the FIT header is cut short"));
     }
     let at = |offset: usize| location(source, None, Some("byte offset"), Some(&offset.to_string()));
-    let mut end = header_size.saturating_add(data_size);
-    let truncated = end > bytes.len();
-    if truncated {
+    let end = header_size.saturating_add(data_size);
+    if end > bytes.len() {
         warnings.add(
             "fit_truncated",
             || "the FIT file is shorter than its header says (cut off?): read what is there".into(),
             at(bytes.len()),
         );
-        end = bytes.len();
-    } else if end + 2 <= bytes.len() {
+        return Ok((bytes.len(), true));
+    }
+    if end + 2 <= bytes.len() {
         let stored = u16::from_le_bytes([bytes[end], bytes[end + 1]]);
         let computed = fit_crc(&bytes[..end]);
         if stored != computed {
@@ -381,6 +382,120 @@ fn decode(bytes: &[u8], source: &str, warnings: &mut Warnings) -> Result<Decoded
             );
         }
     }
+    Ok((end, false))
+}
+
+/// A definition message's body from `pos` (after the record header): the definition and where
+/// the next record starts; `None` when it runs past `end`.
+fn read_definition(
+    bytes: &[u8],
+    mut pos: usize,
+    end: usize,
+    header: u8,
+) -> Option<(Definition, usize)> {
+    if pos + 5 > end {
+        return None;
+    }
+    let big_endian = bytes[pos + 1] == 1;
+    let global = if big_endian {
+        u16::from_be_bytes([bytes[pos + 2], bytes[pos + 3]])
+    } else {
+        u16::from_le_bytes([bytes[pos + 2], bytes[pos + 3]])
+    };
+    let count = bytes[pos + 4] as usize;
+    pos += 5;
+    if pos + 3 * count > end {
+        return None;
+    }
+    let fields = (0..count)
+        .map(|i| FieldDefinition {
+            number: bytes[pos + 3 * i],
+            size: bytes[pos + 3 * i + 1],
+            base_type: bytes[pos + 3 * i + 2],
+        })
+        .collect();
+    pos += 3 * count;
+    let mut developer_bytes = 0usize;
+    if header & 0x20 != 0 {
+        if pos >= end {
+            return None;
+        }
+        let dev_count = bytes[pos] as usize;
+        pos += 1;
+        if pos + 3 * dev_count > end {
+            return None;
+        }
+        developer_bytes = (0..dev_count)
+            .map(|i| bytes[pos + 3 * i + 1] as usize)
+            .sum();
+        pos += 3 * dev_count;
+    }
+    let definition = Definition {
+        global,
+        big_endian,
+        fields,
+        developer_bytes,
+    };
+    Some((definition, pos))
+}
+
+/// A data message's fields from `pos`, and its size in bytes; `None` when it runs past `end`.
+fn read_message<'a>(
+    bytes: &[u8],
+    pos: usize,
+    end: usize,
+    definition: &Definition,
+) -> Option<(Message<'a>, usize)> {
+    let size: usize = definition
+        .fields
+        .iter()
+        .map(|f| f.size as usize)
+        .sum::<usize>()
+        + definition.developer_bytes;
+    if pos + size > end {
+        return None;
+    }
+    let mut message = Message {
+        fields: Vec::with_capacity(definition.fields.len()),
+        _marker: std::marker::PhantomData,
+    };
+    let mut field_pos = pos;
+    for f in &definition.fields {
+        let data = &bytes[field_pos..field_pos + f.size as usize];
+        field_pos += f.size as usize;
+        message.fields.push((
+            f.number,
+            decode_field(data, f.base_type, definition.big_endian),
+        ));
+    }
+    Some((message, size))
+}
+
+/// A message's timestamp: field 253, or a compressed 5-bit offset from the last one.
+fn timestamp_of(
+    message: &Message,
+    compressed_offset: Option<u32>,
+    last: &mut Option<u32>,
+) -> Option<u32> {
+    match compressed_offset {
+        Some(offset) => last.map(|previous| {
+            let mut t = (previous & !0x1F) | offset;
+            if offset < (previous & 0x1F) {
+                t = t.wrapping_add(0x20);
+            }
+            *last = Some(t);
+            t
+        }),
+        None => message.scalar(253).map(|t| {
+            let t = t as u32;
+            *last = Some(t);
+            t
+        }),
+    }
+}
+
+fn decode(bytes: &[u8], source: &str, warnings: &mut Warnings) -> Result<Decoded> {
+    let (end, truncated) = data_end(bytes, source, warnings)?;
     let mut definitions: [Option<Definition>; 16] = Default::default();
     let mut calibrations: [Option<Calibration>; 2] = [None, None];
     let mut decoded = Decoded::default();
@@ -390,12 +505,8 @@ fn decode(bytes: &[u8], source: &str, warnings: &mut Warnings) -> Result<Decoded
     decoded.cadence.source = source.to_string();
     decoded.pressure.source = source.to_string();
     let mut last_timestamp: Option<u32> = None;
-    let mut pos = header_size;
-    let cut = |pos: usize| Error::Parse {
-        location: location(source, None, Some("byte offset"), Some(&pos.to_string())),
-        message: "the FIT record is cut short: expected its fields before the end of the data"
-            .into(),
-    };
+    let mut pos = bytes[0] as usize;
+    let at = |pos: usize| location(source, None, Some("byte offset"), Some(&pos.to_string()));
     // A record cut by the end of a truncated file ends the reading (what came before is kept,
     // the fit_truncated warning says so); inside a complete file it is corruption: an error.
     macro_rules! cut_short {
@@ -403,7 +514,12 @@ fn decode(bytes: &[u8], source: &str, warnings: &mut Warnings) -> Result<Decoded
             if truncated {
                 break;
             }
-            return Err(cut($at));
+            return Err(Error::Parse {
+                location: at($at),
+                message:
+                    "the FIT record is cut short: expected its fields before the end of the data"
+                        .into(),
+            });
         }};
     }
     while pos < end {
@@ -416,191 +532,136 @@ fn decode(bytes: &[u8], source: &str, warnings: &mut Warnings) -> Result<Decoded
             (header & 0x0F, None)
         };
         if compressed_offset.is_none() && header & 0x40 != 0 {
-            // Definition message.
-            let need = 5;
-            if pos + need > end {
+            let Some((definition, next)) = read_definition(bytes, pos, end, header) else {
                 cut_short!(record_start);
-            }
-            let big_endian = bytes[pos + 1] == 1;
-            let global = if big_endian {
-                u16::from_be_bytes([bytes[pos + 2], bytes[pos + 3]])
-            } else {
-                u16::from_le_bytes([bytes[pos + 2], bytes[pos + 3]])
             };
-            let count = bytes[pos + 4] as usize;
-            pos += 5;
-            if pos + 3 * count > end {
-                cut_short!(record_start);
-            }
-            let fields = (0..count)
-                .map(|i| FieldDefinition {
-                    number: bytes[pos + 3 * i],
-                    size: bytes[pos + 3 * i + 1],
-                    base_type: bytes[pos + 3 * i + 2],
-                })
-                .collect();
-            pos += 3 * count;
-            let mut developer_bytes = 0usize;
-            if header & 0x20 != 0 {
-                if pos >= end {
-                    cut_short!(record_start);
-                }
-                let dev_count = bytes[pos] as usize;
-                pos += 1;
-                if pos + 3 * dev_count > end {
-                    cut_short!(record_start);
-                }
-                developer_bytes = (0..dev_count)
-                    .map(|i| bytes[pos + 3 * i + 1] as usize)
-                    .sum();
-                pos += 3 * dev_count;
-            }
-            definitions[local as usize] = Some(Definition {
-                global,
-                big_endian,
-                fields,
-                developer_bytes,
-            });
+            definitions[local as usize] = Some(definition);
+            pos = next;
             continue;
         }
         let Some(definition) = definitions[local as usize].as_ref() else {
             return Err(Error::Parse {
-                location: location(source, None, Some("byte offset"), Some(&record_start.to_string())),
+                location: at(record_start),
                 message: format!(
                     "FIT data message for local type {local} before its definition: the file is corrupt"
                 ),
             });
         };
-        let size: usize = definition
-            .fields
-            .iter()
-            .map(|f| f.size as usize)
-            .sum::<usize>()
-            + definition.developer_bytes;
-        if pos + size > end {
+        let Some((message, size)) = read_message(bytes, pos, end, definition) else {
             cut_short!(record_start);
-        }
-        let mut message = Message {
-            fields: Vec::with_capacity(definition.fields.len()),
-            _marker: std::marker::PhantomData,
         };
-        let mut field_pos = pos;
-        for f in &definition.fields {
-            let data = &bytes[field_pos..field_pos + f.size as usize];
-            field_pos += f.size as usize;
-            message.fields.push((
-                f.number,
-                decode_field(data, f.base_type, definition.big_endian),
-            ));
-        }
         pos += size;
-        // Timestamps: field 253, or a compressed 5-bit offset from the last one.
-        let timestamp = match compressed_offset {
-            Some(offset) => last_timestamp.map(|last| {
-                let mut t = (last & !0x1F) | offset;
-                if offset < (last & 0x1F) {
-                    t = t.wrapping_add(0x20);
-                }
-                last_timestamp = Some(t);
-                t
-            }),
-            None => message.scalar(253).map(|t| {
-                let t = t as u32;
-                last_timestamp = Some(t);
-                t
-            }),
-        };
-        let timestamp = timestamp.map(|t| {
+        let timestamp = timestamp_of(&message, compressed_offset, &mut last_timestamp).map(|t| {
             let base = *decoded.base.get_or_insert(t);
             (i64::from(t) - i64::from(base)) as f64
         });
+        decoded.take(definition.global, &message, timestamp, &mut calibrations);
+    }
+    Ok(decoded)
+}
+
+impl Decoded {
+    /// Takes what a data message of global type `global` holds.
+    fn take(
+        &mut self,
+        global: u16,
+        message: &Message,
+        timestamp: Option<f64>,
+        calibrations: &mut [Option<Calibration>; 2],
+    ) {
         if let Some(t) = timestamp {
             if matches!(
-                definition.global,
+                global,
                 RECORD | ACCELEROMETER_DATA | GYROSCOPE_DATA | BAROMETER_DATA
             ) {
-                decoded.first_timestamp =
-                    Some(decoded.first_timestamp.map_or(t, |f: f64| f.min(t)));
+                self.first_timestamp = Some(self.first_timestamp.map_or(t, |f: f64| f.min(t)));
             }
         }
-        match definition.global {
-            RECORD => {
-                let Some(t) = timestamp else { continue };
-                let speed = message.scalar(73).or(message.scalar(6)).map(|v| v / 1000.0);
-                if let Some(v) = speed {
-                    decoded.speed.time_s.push(t);
-                    decoded.speed.values.push(v);
-                }
-                if let Some(c) = message.scalar(4) {
-                    decoded.cadence.time_s.push(t);
-                    decoded.cadence.values.push(c);
-                }
-                let altitude = message
-                    .scalar(78)
-                    .or(message.scalar(2))
-                    .map(|v| v / 5.0 - 500.0);
-                if let Some(h) = altitude {
-                    decoded.altitude.time_s.push(t);
-                    decoded.altitude.values.push(h);
-                }
-            }
-            DEVICE_INFO => {
+        match (global, timestamp) {
+            (RECORD, Some(t)) => self.take_record(message, t),
+            (DEVICE_INFO, _) => {
                 // ANT+ device types 121 (bike speed and cadence) and 123 (bike speed).
                 if matches!(message.scalar(1), Some(t) if t == 121.0 || t == 123.0) {
-                    decoded.wheel_sensor = true;
+                    self.wheel_sensor = true;
                 }
             }
-            THREE_D_SENSOR_CALIBRATION => {
-                if let Some((sensor, calibration)) = Calibration::from_message(&message) {
+            (THREE_D_SENSOR_CALIBRATION, _) => {
+                if let Some((sensor, calibration)) = Calibration::from_message(message) {
                     if let Some(slot) = calibrations.get_mut(sensor as usize) {
                         *slot = Some(calibration);
                     }
                 }
             }
-            ACCELEROMETER_DATA | GYROSCOPE_DATA => {
-                let Some(t) = timestamp else { continue };
-                let accelerometer = definition.global == ACCELEROMETER_DATA;
-                let values = match triple_arrays(&message, [5, 6, 7]) {
-                    Some(v) => v,
-                    None => match (
-                        triple_arrays(&message, [2, 3, 4]),
-                        &calibrations[usize::from(!accelerometer)],
-                    ) {
-                        (Some(raw), Some(cal)) => raw.into_iter().map(|r| cal.apply(r)).collect(),
-                        (Some(raw), None) => {
-                            decoded.raw_without_calibration += raw.len() as u64;
-                            continue;
-                        }
-                        _ => continue,
-                    },
-                };
-                let times = sample_times(&message, t, values.len());
-                let (series, factor) = if accelerometer {
-                    (&mut decoded.accelerometer, STANDARD_GRAVITY_MPS2)
-                } else {
-                    (&mut decoded.gyroscope, 1.0)
-                };
-                for (time, v) in times.into_iter().zip(values) {
-                    series.time_s.push(time);
-                    series.values.push(v.map(|c| c * factor));
-                    series.lines.push(None);
-                }
+            (ACCELEROMETER_DATA | GYROSCOPE_DATA, Some(t)) => {
+                self.take_imu(global == ACCELEROMETER_DATA, message, t, calibrations);
             }
-            BAROMETER_DATA => {
-                let Some(t) = timestamp else { continue };
+            (BAROMETER_DATA, Some(t)) => {
                 let Some(values) = message.get(2) else {
-                    continue;
+                    return;
                 };
-                let times = sample_times(&message, t, values.len());
+                let times = sample_times(message, t, values.len());
                 for (time, v) in times.into_iter().zip(values) {
                     if let Some(v) = v {
-                        decoded.pressure.time_s.push(time);
-                        decoded.pressure.values.push(*v);
+                        self.pressure.time_s.push(time);
+                        self.pressure.values.push(*v);
                     }
                 }
             }
             _ => {}
         }
     }
-    Ok(decoded)
+
+    fn take_record(&mut self, message: &Message, t: f64) {
+        let speed = message.scalar(73).or(message.scalar(6)).map(|v| v / 1000.0);
+        if let Some(v) = speed {
+            self.speed.time_s.push(t);
+            self.speed.values.push(v);
+        }
+        if let Some(c) = message.scalar(4) {
+            self.cadence.time_s.push(t);
+            self.cadence.values.push(c);
+        }
+        let altitude = message
+            .scalar(78)
+            .or(message.scalar(2))
+            .map(|v| v / 5.0 - 500.0);
+        if let Some(h) = altitude {
+            self.altitude.time_s.push(t);
+            self.altitude.values.push(h);
+        }
+    }
+
+    fn take_imu(
+        &mut self,
+        accelerometer: bool,
+        message: &Message,
+        t: f64,
+        calibrations: &[Option<Calibration>; 2],
+    ) {
+        let values = match triple_arrays(message, [5, 6, 7]) {
+            Some(v) => v,
+            None => match (
+                triple_arrays(message, [2, 3, 4]),
+                &calibrations[usize::from(!accelerometer)],
+            ) {
+                (Some(raw), Some(cal)) => raw.into_iter().map(|r| cal.apply(r)).collect(),
+                (Some(raw), None) => {
+                    self.raw_without_calibration += raw.len() as u64;
+                    return;
+                }
+                _ => return,
+            },
+        };
+        let times = sample_times(message, t, values.len());
+        let (series, factor) = if accelerometer {
+            (&mut self.accelerometer, STANDARD_GRAVITY_MPS2)
+        } else {
+            (&mut self.gyroscope, 1.0)
+        };
+        for (time, v) in times.into_iter().zip(values) {
+            series.time_s.push(time);
+            series.values.push(v.map(|c| c * factor));
+            series.lines.push(None);
+        }
+    }
 }

@@ -121,7 +121,56 @@ pub(crate) fn streams_from_tables(
     tables: &mut [ParsedTable],
     warnings: &mut Warnings,
 ) -> Result<Streams> {
-    // Time bases: Unix epoch times become seconds since the earliest one.
+    align_epochs(tables, warnings)?;
+    let mut streams = Streams::default();
+    let (accelerometer, imu_table) = pick_accelerometer(tables, warnings)?;
+    streams.accelerometer = accelerometer;
+    // Gyroscope: the accelerometer's own table first.
+    let gyro_table = imu_table
+        .filter(|&ti| tables[ti].gyroscope_dps.is_some())
+        .or_else(|| tables.iter().position(|t| t.gyroscope_dps.is_some()));
+    if let Some(gi) = gyro_table {
+        let t = &tables[gi];
+        streams.gyroscope = Some(Series3 {
+            source: t.source.clone(),
+            time_s: t.time_s.clone(),
+            lines: t.lines.iter().map(|l| Some(*l)).collect(),
+            values: t.gyroscope_dps.clone().unwrap_or_default(),
+        });
+    }
+    optional_streams(tables, &mut streams);
+    Ok(streams)
+}
+
+/// Speed (wheel over GPS), cadence and pressure: the first table that has each.
+fn optional_streams(tables: &[ParsedTable], streams: &mut Streams) {
+    // Optional channels: wheel speed over GPS speed.
+    let mut speed_tables: Vec<usize> = (0..tables.len())
+        .filter(|&i| tables[i].speed_mps.is_some())
+        .collect();
+    speed_tables.sort_by_key(|&i| matches!(tables[i].speed_mps, Some((SpeedSource::Gps, _))));
+    if let Some(&si) = speed_tables.first() {
+        let t = &tables[si];
+        if let Some((src, values)) = &t.speed_mps {
+            streams.speed = Some((*src, Events::from_column(&t.source, &t.time_s, values)));
+        }
+    }
+    if let Some(t) = tables.iter().find(|t| t.cadence_rpm.is_some()) {
+        streams.cadence = t
+            .cadence_rpm
+            .as_ref()
+            .map(|v| Events::from_column(&t.source, &t.time_s, v));
+    }
+    if let Some(t) = tables.iter().find(|t| t.pressure_pa.is_some()) {
+        streams.pressure = t
+            .pressure_pa
+            .as_ref()
+            .map(|v| Events::from_column(&t.source, &t.time_s, v));
+    }
+}
+
+/// Time bases: Unix epoch times become seconds since the earliest one; a mix is an error.
+fn align_epochs(tables: &mut [ParsedTable], warnings: &mut Warnings) -> Result<()> {
     let epoch: Vec<&str> = tables
         .iter()
         .filter(|t| t.epoch)
@@ -165,7 +214,15 @@ pub(crate) fn streams_from_tables(
         }
     }
 
-    let mut streams = Streams::default();
+    Ok(())
+}
+
+/// The accelerometer stream (specific force with gravity) and the table it came from: data
+/// that includes gravity first; else linear acceleration plus a gravity stream.
+fn pick_accelerometer(
+    tables: &[ParsedTable],
+    warnings: &mut Warnings,
+) -> Result<(Option<Series3>, Option<usize>)> {
     // Accelerometer: prefer data that includes gravity; else add a gravity stream.
     let mut with_gravity: Option<(usize, usize, f64)> = None;
     let mut linear: Option<(usize, usize, f64)> = None;
@@ -216,11 +273,10 @@ pub(crate) fn streams_from_tables(
                 .collect(),
         }
     };
-    let mut imu_table = None;
     if let Some((ti, ai, f)) = with_gravity {
-        streams.accelerometer = Some(series(ti, ai, f, tables));
-        imu_table = Some(ti);
-    } else if let Some((ti, ai, f)) = linear {
+        return Ok((Some(series(ti, ai, f, tables)), Some(ti)));
+    }
+    if let Some((ti, ai, f)) = linear {
         let Some((gi, gai, gf)) = gravity else {
             let m = median_norm(&tables[ti].accelerations[ai].values).unwrap_or(0.0);
             return Err(Error::Parse {
@@ -265,46 +321,9 @@ pub(crate) fn streams_from_tables(
         );
         report_outside(outside, &g.source, &sum.source, warnings);
         sum.values.clear();
-        streams.accelerometer = Some(merged);
-        imu_table = Some(ti);
+        return Ok((Some(merged), Some(ti)));
     }
-    // Gyroscope: the accelerometer's own table first.
-    let gyro_table = imu_table
-        .filter(|&ti| tables[ti].gyroscope_dps.is_some())
-        .or_else(|| tables.iter().position(|t| t.gyroscope_dps.is_some()));
-    if let Some(gi) = gyro_table {
-        let t = &tables[gi];
-        streams.gyroscope = Some(Series3 {
-            source: t.source.clone(),
-            time_s: t.time_s.clone(),
-            lines: t.lines.iter().map(|l| Some(*l)).collect(),
-            values: t.gyroscope_dps.clone().unwrap_or_default(),
-        });
-    }
-    // Optional channels: wheel speed over GPS speed.
-    let mut speed_tables: Vec<usize> = (0..tables.len())
-        .filter(|&i| tables[i].speed_mps.is_some())
-        .collect();
-    speed_tables.sort_by_key(|&i| matches!(tables[i].speed_mps, Some((SpeedSource::Gps, _))));
-    if let Some(&si) = speed_tables.first() {
-        let t = &tables[si];
-        if let Some((src, values)) = &t.speed_mps {
-            streams.speed = Some((*src, Events::from_column(&t.source, &t.time_s, values)));
-        }
-    }
-    if let Some(t) = tables.iter().find(|t| t.cadence_rpm.is_some()) {
-        streams.cadence = t
-            .cadence_rpm
-            .as_ref()
-            .map(|v| Events::from_column(&t.source, &t.time_s, v));
-    }
-    if let Some(t) = tables.iter().find(|t| t.pressure_pa.is_some()) {
-        streams.pressure = t
-            .pressure_pa
-            .as_ref()
-            .map(|v| Events::from_column(&t.source, &t.time_s, v));
-    }
-    Ok(streams)
+    Ok((None, None))
 }
 
 fn report_outside(outside: Outside, other: &str, timeline: &str, warnings: &mut Warnings) {

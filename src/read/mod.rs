@@ -278,6 +278,16 @@ fn read_tables(files: &[(&str, &[u8])], label: &str) -> Result<Ride> {
             ),
         ));
     }
+    merged_ride(tables, warnings, label, rows_seen)
+}
+
+/// The tables of one export merged onto one timeline and checked sample by sample.
+fn merged_ride(
+    mut tables: Vec<ParsedTable>,
+    mut warnings: Warnings,
+    label: &str,
+    rows_seen: u64,
+) -> Result<Ride> {
     let format = if tables.iter().any(|t| t.flavour == Flavour::SensorLogger) {
         "sensor_logger"
     } else if tables.iter().any(|t| t.flavour == Flavour::Phyphox) {

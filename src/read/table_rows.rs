@@ -41,7 +41,12 @@ impl Cells<'_> {
     ) -> bool {
         let names = &self.header.names;
         let at = |index: usize, value: &str| {
-            location(self.source, Some(line_number), Some(&names[index]), Some(value))
+            location(
+                self.source,
+                Some(line_number),
+                Some(&names[index]),
+                Some(value),
+            )
         };
         for &index in &self.required {
             let Some(cell) = cells.get(index) else {
@@ -178,7 +183,10 @@ fn in_time_order(
         return true;
     }
     let (code, message) = if t == last {
-        ("duplicate_time", "rows dropped: the time equals the previous row's (expected strictly increasing time)")
+        (
+            "duplicate_time",
+            "rows dropped: the time equals the previous row's (expected strictly increasing time)",
+        )
     } else {
         ("time_backwards", "rows dropped: the time is earlier than the previous row's (expected strictly increasing time)")
     };

@@ -25,15 +25,20 @@ pub(crate) fn to_table(
     let epoch = rows.times.first().is_some_and(|t| *t > 1e8);
     let gyroscope_dps = layout.has_gyroscope().then(|| {
         let factor = gyroscope_factor(&rows.gyroscope, layout, source, warnings);
-        rows.gyroscope.iter().map(|v| v.map(|c| c * factor)).collect()
+        rows.gyroscope
+            .iter()
+            .map(|v| v.map(|c| c * factor))
+            .collect()
     });
     let speed_mps = layout.speed.map(|(_, src, unit)| {
         let factor = unit.map_or_else(|| speed_factor(&rows.speed, source, warnings), |u| u.factor);
         (src, scaled(&rows.speed, factor))
     });
     let pressure_pa = layout.pressure.map(|(_, unit)| {
-        let factor =
-            unit.map_or_else(|| pressure_factor(&rows.pressure, source, warnings), |u| u.factor);
+        let factor = unit.map_or_else(
+            || pressure_factor(&rows.pressure, source, warnings),
+            |u| u.factor,
+        );
         scaled(&rows.pressure, factor)
     });
     ParsedTable {
