@@ -38,7 +38,13 @@ fn write_ride(bin: &Path, path: &Path, scenario: &str, seed: u64, duration_s: f6
         return;
     }
     let status = Command::new(bin)
-        .args(["simulate", "--scenario", scenario, "--seed", &seed.to_string()])
+        .args([
+            "simulate",
+            "--scenario",
+            scenario,
+            "--seed",
+            &seed.to_string(),
+        ])
         .args(["--duration", &duration_s.to_string(), "--out"])
         .arg(path)
         .stderr(Stdio::null())
@@ -47,6 +53,8 @@ fn write_ride(bin: &Path, path: &Path, scenario: &str, seed: u64, duration_s: f6
     assert!(status.success(), "veloframe simulate failed");
 }
 
+// The child is reaped by `wait4` (which also gives its peak memory), not by `Child::wait`.
+#[allow(clippy::zombie_processes)]
 /// One run: wall time, s; CPU time (user + system), s; the child's peak resident set, bytes.
 fn run_once(bin: &Path, args: &[String]) -> (f64, f64, u64) {
     let started = Instant::now();
@@ -117,7 +125,10 @@ fn main() {
         size_mb(&one_hour),
         size_mb(&four_hours),
         std::thread::available_parallelism().map_or(1, |n| n.get()),
-        load.split_whitespace().take(3).collect::<Vec<_>>().join(" ")
+        load.split_whitespace()
+            .take(3)
+            .collect::<Vec<_>>()
+            .join(" ")
     );
     let path = |p: &Path| p.to_string_lossy().into_owned();
     for jobs in ["1", "2"] {

@@ -3,7 +3,7 @@
 //! accelerometer's times; speed, cadence and pressure become "new value" events on the first
 //! IMU sample at or after their own time.
 
-use super::dialect::{median_norm, ParsedTable};
+use super::table::{median_norm, ParsedTable};
 use super::units::{AccelerationKind, SpeedSource};
 use crate::error::{location, Warnings};
 use crate::{Error, Result, Sample, STANDARD_GRAVITY_MPS2};
@@ -66,7 +66,7 @@ fn median_step(time_s: &[f64]) -> f64 {
 /// Resolves an acceleration triple's unit: stated, or guessed from the median magnitude.
 /// Returns the factor to m/s² and whether the data includes gravity.
 fn acceleration_factor(
-    columns: &super::dialect::AccelerationColumns,
+    columns: &super::table::AccelerationColumns,
     source: &str,
     warnings: &mut Warnings,
 ) -> (f64, bool) {

@@ -7,6 +7,7 @@ use std::io::{BufReader, Read};
 
 use super::canonical::CanonicalRows;
 use super::canonical_reader::{read_header, CanonicalCsvReader};
+use super::dispatch::read_ride;
 use super::parallel::{self, Plan};
 use super::ride::{no_samples_error, RideSummary, RideTally};
 use super::sniff::{is_canonical_start, TEXT_HEAD_BYTES};
@@ -52,7 +53,7 @@ pub fn stream_ride<R: Read + Send>(
         .map_err(io)?;
     if head.len() < TEXT_HEAD_BYTES || !is_canonical_start(&head) {
         input.read_to_end(&mut head).map_err(io)?;
-        let ride = super::read_ride(&head, source_name)?;
+        let ride = read_ride(&head, source_name)?;
         ride.samples.iter().for_each(&mut *sink);
         return Ok(RideSummary::of(&ride));
     }

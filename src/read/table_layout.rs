@@ -1,7 +1,7 @@
 //! Step 2 of reading a table: which column holds which quantity ([`Layout`]), duplicates
 //! reported, program-specific units filled in, missing axes and a missing time column refused.
 
-use super::dialect::{Flavour, Header, Layout};
+use super::table::{Flavour, Header, Layout};
 use super::units::{
     accepted_units, recognise, unit_for, AccelerationKind, ColumnMeaning, FileContext, Quantity,
     SpeedSource,

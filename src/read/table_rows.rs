@@ -2,7 +2,7 @@
 //! a bad cell, too few cells or a time not after the previous row's is dropped and reported.
 
 use super::columns::MAX_LINE_BYTES;
-use super::dialect::{parse_number, split_cells, Header, Layout};
+use super::table::{parse_number, split_cells, Header, Layout};
 use crate::error::{location, Warnings};
 
 /// The kept rows' values, column by column, in the file's units.

@@ -2,7 +2,7 @@
 //! missing one is inferred from the data and the inference said in a warning. (The
 //! accelerometer's unit is settled later, with gravity, in [`super::merge`].)
 
-use super::dialect::{
+use super::table::{
     infer_time_factor, median, quantile, AccelerationColumns, Flavour, Header, Layout, ParsedTable,
 };
 use super::table_rows::Rows;

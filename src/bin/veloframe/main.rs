@@ -3,6 +3,7 @@
 //! `veloframe estimate RIDE --json` prints exactly one JSON object on stdout (a contract other tools
 //! rely on); several RIDEs print JSON Lines. Errors go to stderr with a non-zero exit code; a closed
 //! stdout (`| head`) ends the program quietly.
+#![warn(clippy::too_many_lines)]
 
 mod args;
 mod estimate;
