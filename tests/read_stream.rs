@@ -151,3 +151,43 @@ fn estimate_json_from_the_parallel_stream_is_byte_identical_to_a_sequential_read
         }
     }
 }
+
+/// Gives `bytes`, then fails: a disk or pipe error in the middle of a ride.
+struct FailingAfter<'a> {
+    bytes: &'a [u8],
+}
+
+impl std::io::Read for FailingAfter<'_> {
+    fn read(&mut self, out: &mut [u8]) -> std::io::Result<usize> {
+        if self.bytes.is_empty() {
+            return Err(std::io::Error::other("the disk went away"));
+        }
+        let n = out.len().min(self.bytes.len()).min(4096);
+        out[..n].copy_from_slice(&self.bytes[..n]);
+        self.bytes = &self.bytes[n..];
+        Ok(n)
+    }
+}
+
+#[test]
+fn a_read_error_in_the_middle_is_an_io_error_naming_the_file() {
+    let bytes = simulated_csv("flat", 1, 60.0);
+    for threads in [1, 2] {
+        let options = StreamOptions {
+            threads,
+            chunk_bytes: 16 * 1024,
+        };
+        let input = FailingAfter {
+            bytes: &bytes[..bytes.len() / 2],
+        };
+        let error = stream_ride(input, "ride.csv", &options, &mut |_| {}).unwrap_err();
+        assert_eq!(
+            error,
+            veloframe::Error::Io {
+                path: "ride.csv".into(),
+                message: "the disk went away".into()
+            },
+            "{threads} threads"
+        );
+    }
+}

@@ -9,7 +9,7 @@
 use std::collections::BTreeMap;
 use std::io::Read;
 use std::sync::mpsc::{sync_channel, Receiver, SyncSender};
-use std::sync::Mutex;
+use std::sync::{Arc, Mutex};
 
 use super::canonical::{CanonicalLayout, CanonicalRows, LineOutcome};
 use super::columns::MAX_LINE_BYTES;
@@ -56,15 +56,17 @@ pub(crate) fn read_rows<R: Read + Send>(
     }
     let (work_tx, work_rx) = sync_channel::<(u64, Chunk)>(buffers);
     let (done_tx, done_rx) = sync_channel::<Parsed>(buffers);
-    let work_rx = Mutex::new(work_rx);
+    // Shared by the parser threads only: when they have all stopped, the reader's sends fail.
+    let work_rx = Arc::new(Mutex::new(work_rx));
     let layout = rows.layout().clone();
     std::thread::scope(|scope| {
         let reader_done = done_tx.clone();
         scope.spawn(move || cut_chunks(input, plan.chunk_bytes, token_rx, work_tx, reader_done));
         for _ in 0..plan.parser_threads.max(1) {
-            let (work_rx, done_tx, layout) = (&work_rx, done_tx.clone(), &layout);
-            scope.spawn(move || parse_chunks(work_rx, done_tx, layout));
+            let (work_rx, done_tx, layout) = (Arc::clone(&work_rx), done_tx.clone(), &layout);
+            scope.spawn(move || parse_chunks(&work_rx, done_tx, layout));
         }
+        drop(work_rx);
         drop(done_tx);
         take_in_order(done_rx, token_tx, rows, header_line, sink)
     })
