@@ -1,5 +1,5 @@
 //! The crate's one error type (every variant says what went wrong and where), and the one
-//! accumulator of [`Warning`]s ([`Warnings`]: a count and the first few locations per code).
+//! accumulator of [`Warning`]s (`Warnings`: a count and the first few locations per code).
 
 use std::fmt;
 

@@ -55,6 +55,20 @@ fn estimate_ride(
     Ok((summary, estimator.estimate()))
 }
 
+/// [`estimate_ride`], with a panic (a bug) turned into that ride's error so the batch goes on.
+fn estimate_guarded(
+    path: &str,
+    settings: &Settings,
+    options: &StreamOptions,
+) -> Result<(RideSummary, Estimate), Error> {
+    let run = std::panic::AssertUnwindSafe(|| estimate_ride(path, settings, options));
+    std::panic::catch_unwind(run).unwrap_or_else(|_| {
+        Err(Error::InvalidArgument(format!(
+            "{path}: veloframe stopped on an internal error (a bug: please report it with this file)"
+        )))
+    })
+}
+
 fn all_cores() -> usize {
     std::thread::available_parallelism().map_or(1, |n| n.get())
 }
@@ -117,7 +131,7 @@ fn batch(rides: &[String], json: bool, settings: &Settings, jobs: usize) -> Resu
                     return;
                 }
                 let path = &rides[index];
-                let line = match estimate_ride(path, settings, options) {
+                let line = match estimate_guarded(path, settings, options) {
                     Ok((ride, estimate)) if json => {
                         Ok(report::estimate_json(&ride, &estimate) + "\n")
                     }
