@@ -72,6 +72,9 @@ pub struct SimulateArgs {
     /// Scenario name (see `veloframe scenarios`).
     #[arg(long, value_name = "NAME")]
     pub scenario: Option<String>,
+    /// Physics variant of the simulator (see `veloframe::sim::variants()`; default `baseline`).
+    #[arg(long, value_name = "NAME", default_value = "baseline")]
+    pub variant: String,
     /// Random seed, a whole number.
     #[arg(long, value_name = "N", default_value = "1")]
     pub seed: String,

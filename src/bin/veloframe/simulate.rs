@@ -25,6 +25,14 @@ pub fn simulate(args: &SimulateArgs) -> Result<(), CliError> {
             veloframe::sim::Scenario::names().join(", ")
         ))
     })?;
+    let variant = args.variant.as_str();
+    let scenario = scenario.with_variant(variant).ok_or_else(|| {
+        let known: Vec<&str> = veloframe::sim::variants().iter().map(|v| v.name).collect();
+        CliError::Usage(format!(
+            "unknown variant {variant:?}; known: {}",
+            known.join(", ")
+        ))
+    })?;
     let seed: u64 = parse_number(&args.seed, "--seed", "a whole number")?;
     let duration_s: f64 = parse_number(&args.duration, "--duration", "seconds")?;
     if !(duration_s.is_finite() && duration_s > 0.0 && duration_s <= 24.0 * 3600.0) {
@@ -46,7 +54,7 @@ pub fn simulate(args: &SimulateArgs) -> Result<(), CliError> {
         write_file(truth, json.as_bytes())?;
     }
     eprintln!(
-        "simulated {name} seed {seed}: {} samples, {duration_s} s → {out}",
+        "simulated {name} ({variant}) seed {seed}: {} samples, {duration_s} s → {out}",
         ride.samples.len()
     );
     Ok(())
