@@ -294,7 +294,7 @@ fn print_groups(all: &[Ride], method: Method, by_variant: bool) {
         } else {
             rides.iter().map(|r| pick(r, method)).collect()
         };
-        let calibratable = !by_variant && first.calibratable || by_variant;
+        let calibratable = by_variant || first.calibratable;
         let handlebar_truth = !by_variant && first.handlebar;
         let g = Group {
             name: key,
