@@ -15,8 +15,17 @@ const FORMAT: ImuFormat = ImuFormat {
     gyroscope_lsb_per_dps: 16.4,
 };
 
+/// Settings without the event-time hold: each speed, cadence and pressure goes on the first row
+/// after it arrived (the hold is tested in `tests/live_event_times.rs`).
+fn receive_timed() -> LiveSettings {
+    LiveSettings {
+        event_time_hold_s: 0.0,
+        ..LiveSettings::default()
+    }
+}
+
 fn assembler() -> LiveAssembler {
-    let mut a = LiveAssembler::new(LiveSettings::default()).unwrap();
+    let mut a = LiveAssembler::new(receive_timed()).unwrap();
     a.push(SourceKind::VeloframeImuFormat, &FORMAT.encode(), 0.0)
         .unwrap();
     a
@@ -254,7 +263,7 @@ fn frames_before_the_format_and_duplicates_are_rejected_with_reasons() {
 
 #[test]
 fn speed_decays_to_zero_when_the_sensor_goes_silent_and_reconnect_keeps_state() {
-    let mut a = LiveAssembler::new(LiveSettings::default()).unwrap();
+    let mut a = LiveAssembler::new(receive_timed()).unwrap();
     let mut rows = Vec::new();
     // Phone rows at 50 Hz for 12 s; wheel sensor notifies once a second for t = 0..=3, then is
     // gone until t = 9 (reconnect), with counters continuing (1 revolution per second).
@@ -328,7 +337,7 @@ fn device_motion_maps_alpha_beta_gamma_to_x_y_z_and_reports_time_gaps() {
 
 #[test]
 fn geolocation_speed_is_used_only_without_a_recent_wheel_speed() {
-    let mut a = LiveAssembler::new(LiveSettings::default()).unwrap();
+    let mut a = LiveAssembler::new(receive_timed()).unwrap();
     a.push_geolocation_speed(0.5, 4.0).unwrap();
     a.push_device_motion(0.6, [0.0, 0.0, 9.81], [0.0; 3], 20.0)
         .unwrap();
@@ -509,7 +518,7 @@ fn device_restart_is_a_gap_with_unknown_missing_samples() {
 fn cycling_power_and_thingy_pressure_feed_the_rows() {
     use veloframe::live::cycling_power::{encode_cycling_power_measurement, CyclingPowerFields};
     use veloframe::live::thingy::encode_thingy_pressure;
-    let mut a = LiveAssembler::new(LiveSettings::default()).unwrap();
+    let mut a = LiveAssembler::new(receive_timed()).unwrap();
     let cp = |w: (u32, u16), c: (u16, u16)| {
         encode_cycling_power_measurement(&CyclingPowerFields {
             power_w: 180,
@@ -550,7 +559,7 @@ fn cycling_power_and_thingy_pressure_feed_the_rows() {
 
 #[test]
 fn a_stopped_wheel_sensor_still_wins_over_geolocation() {
-    let mut a = LiveAssembler::new(LiveSettings::default()).unwrap();
+    let mut a = LiveAssembler::new(receive_timed()).unwrap();
     // Wheel sensor alive but the wheel is still: same count and time every second.
     for s in 0..10 {
         a.push(

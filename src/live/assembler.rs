@@ -20,6 +20,7 @@
 
 use super::csc::{ChannelNote, CscDecoder, SpeedCadenceSettings, SpeedCadenceUpdate};
 use super::cycling_power::CyclingPowerDecoder;
+use super::held_rows::{Attached, Channel, HeldRows};
 use super::veloframe_imu::VeloframeImuDecoder;
 use super::{bytes, environmental, thingy, SourceKind};
 use crate::{Error, Location, Result, Sample, Warning};
@@ -58,6 +59,17 @@ pub struct LiveSettings {
     pub row_source_takeover_s: f64,
     /// Most gap markers kept in the status (later ones are still counted). Default 1000.
     pub max_gap_markers: usize,
+    /// Once a wheel or crank sensor (CSC, Cycling Power) has delivered, rows are held open this
+    /// many seconds of receive time so that speeds and cadences land on the row of their mapped
+    /// event time, as a ride file holds them (see [`super::held_rows`]); [`LiveAssembler::flush`]
+    /// settles them at once. Default 4 s (a wheel at 1.5 m/s turns every 1.4 s, and a 1 Hz
+    /// notification reports the last revolution). 0 attaches values at their receive time.
+    #[serde(default = "default_event_time_hold_s")]
+    pub event_time_hold_s: f64,
+}
+
+fn default_event_time_hold_s() -> f64 {
+    4.0
 }
 
 impl Default for LiveSettings {
@@ -70,6 +82,7 @@ impl Default for LiveSettings {
             geolocation_holdoff_s: 5.0,
             row_source_takeover_s: 2.0,
             max_gap_markers: 1000,
+            event_time_hold_s: default_event_time_hold_s(),
         }
     }
 }
@@ -91,6 +104,14 @@ impl LiveSettings {
                     expected: "a finite number > 0",
                 });
             }
+        }
+        let hold = self.event_time_hold_s;
+        if !(hold.is_finite() && (0.0..=60.0).contains(&hold)) {
+            return Err(Error::InvalidSetting {
+                field: "event_time_hold_s",
+                value: hold,
+                expected: "0 to 60 s",
+            });
         }
         let ppm = self.device_clock_drift_ppm;
         if !(ppm.is_finite() && (0.0..=10_000.0).contains(&ppm)) {
@@ -153,6 +174,12 @@ pub struct LiveStatus {
     pub samples_emitted: u64,
     /// Rows waiting to be drained.
     pub samples_ready: usize,
+    /// Rows held open for values timed in the past (see [`LiveSettings::event_time_hold_s`]).
+    #[serde(default)]
+    pub samples_held: usize,
+    /// Speeds and cadences whose row had already settled (put on the oldest open row instead).
+    #[serde(default)]
+    pub late_values: u64,
     /// Rate of emitted rows over the last 64, Hz.
     pub imu_sample_rate_hz: Option<f64>,
     /// IMU samples known to be lost.
@@ -197,7 +224,10 @@ pub struct LiveAssembler {
     pending_cadence: Option<Pending>,
     pending_pressure: Option<Pending>,
     last_wheel_data_receive_s: Option<f64>,
-    ready: Vec<Sample>,
+    rows: HeldRows,
+    latest_receive_s: Option<f64>,
+    event_timed_source: bool,
+    late_values: u64,
     samples_emitted: u64,
     lost_samples: u64,
     gap_count: u64,
@@ -225,7 +255,10 @@ impl LiveAssembler {
             pending_cadence: None,
             pending_pressure: None,
             last_wheel_data_receive_s: None,
-            ready: Vec::new(),
+            rows: HeldRows::default(),
+            latest_receive_s: None,
+            event_timed_source: false,
+            late_values: 0,
             samples_emitted: 0,
             lost_samples: 0,
             gap_count: 0,
@@ -256,7 +289,8 @@ impl LiveAssembler {
                 location,
             );
         }
-        result.map(|()| self.ready.len())
+        self.settle();
+        result.map(|()| self.rows.ready_len())
     }
 
     fn dispatch(&mut self, kind: SourceKind, bytes: &[u8], t: f64) -> Result<()> {
@@ -265,11 +299,13 @@ impl LiveAssembler {
             SourceKind::CyclingSpeedCadence => {
                 let update = self.csc.push(bytes, t)?;
                 self.decoded(label);
+                self.event_timed_source = true;
                 self.apply_speed_cadence(label, &update, t, bytes);
             }
             SourceKind::CyclingPower => {
                 let update = self.cycling_power.push(bytes, t)?;
                 self.decoded(label);
+                self.event_timed_source = true;
                 self.last_power_w = Some(update.measurement.power_w);
                 self.apply_speed_cadence(label, &update.speed_cadence, t, bytes);
             }
@@ -396,7 +432,8 @@ impl LiveAssembler {
                 interval_s,
             );
         }
-        Ok(self.ready.len())
+        self.settle();
+        Ok(self.rows.ready_len())
     }
 
     /// Feeds a GNSS speed (`GeolocationCoordinates.speed`, m/s) taken at `time_s`. Used only when
@@ -419,19 +456,47 @@ impl LiveAssembler {
         if wheel_recent {
             self.reject(label, "wheel_speed_preferred");
         } else {
-            self.set_pending(label, PendingChannel::Speed, speed_mps, time_s);
+            self.set_pending(label, Channel::Speed, speed_mps, time_s);
         }
-        Ok(self.ready.len())
+        self.settle();
+        Ok(self.rows.ready_len())
     }
 
-    /// Takes the rows assembled so far.
+    /// Takes the settled rows assembled so far (rows still held open for late values stay; see
+    /// [`LiveAssembler::flush`]).
     pub fn drain(&mut self) -> Vec<Sample> {
-        std::mem::take(&mut self.ready)
+        self.rows.drain()
     }
 
-    /// Appends the rows assembled so far to `out`.
+    /// Appends the settled rows assembled so far to `out`.
     pub fn drain_into(&mut self, out: &mut Vec<Sample>) {
-        out.append(&mut self.ready);
+        self.rows.drain_into(out);
+    }
+
+    /// Settles every row held open (the ride or the replay ended, or the sources went quiet) and
+    /// returns how many; values timed before them that arrive later count as late.
+    pub fn flush(&mut self) -> usize {
+        self.rows.settle_all()
+    }
+
+    /// The rows still held open, oldest first: a snapshot for a recording taken mid-ride (they may
+    /// still receive a speed or cadence).
+    pub fn held_rows(&self) -> impl Iterator<Item = &Sample> {
+        self.rows.open_rows()
+    }
+
+    fn settle(&mut self) {
+        let hold_s = if self.event_timed_source {
+            self.settings.event_time_hold_s
+        } else {
+            0.0
+        };
+        match self.latest_receive_s {
+            Some(latest) if hold_s > 0.0 => self.rows.settle_until(latest - hold_s),
+            _ => {
+                self.rows.settle_all();
+            }
+        }
     }
 
     /// A snapshot of the counts, rates, gaps and warnings.
@@ -448,7 +513,9 @@ impl LiveAssembler {
                 .collect(),
             row_source: self.row_source.map(str::to_string),
             samples_emitted: self.samples_emitted,
-            samples_ready: self.ready.len(),
+            samples_ready: self.rows.ready_len(),
+            samples_held: self.rows.open_len(),
+            late_values: self.late_values,
             imu_sample_rate_hz: rate_hz(&self.row_times_s),
             lost_samples: self.lost_samples,
             gap_count: self.gap_count,
@@ -497,6 +564,7 @@ impl LiveAssembler {
         if counter.receive_times_s.len() > RATE_WINDOW {
             counter.receive_times_s.pop_front();
         }
+        self.latest_receive_s = Some(self.latest_receive_s.map_or(t, |l| l.max(t)));
         Ok(())
     }
 
@@ -648,14 +716,28 @@ impl LiveAssembler {
             self.row_times_s.pop_front();
         }
         self.samples_emitted += 1;
-        self.ready.push(row);
+        self.rows.push(row);
     }
 
-    fn set_pending(&mut self, label: &'static str, channel: PendingChannel, value: f64, t: f64) {
+    /// Puts a value timed `t` on its row (an open one, see [`HeldRows`]) or keeps it for the next.
+    fn set_pending(&mut self, label: &'static str, channel: Channel, value: f64, t: f64) {
+        match self.rows.attach(channel, value, t) {
+            Attached::OnTime => return,
+            Attached::Replaced => {
+                self.flag(label, "superseded");
+                return;
+            }
+            Attached::Late => {
+                self.late_values += 1;
+                self.flag(label, "late_value");
+                return;
+            }
+            Attached::NotYet => {}
+        }
         let slot = match channel {
-            PendingChannel::Speed => &mut self.pending_speed,
-            PendingChannel::Cadence => &mut self.pending_cadence,
-            PendingChannel::Pressure => &mut self.pending_pressure,
+            Channel::Speed => &mut self.pending_speed,
+            Channel::Cadence => &mut self.pending_cadence,
+            Channel::Pressure => &mut self.pending_pressure,
         };
         let superseded = slot.is_some();
         *slot = Some(Pending { time_s: t, value });
@@ -665,7 +747,7 @@ impl LiveAssembler {
     }
 
     fn set_pending_pressure(&mut self, label: &'static str, pressure_pa: f64, t: f64) {
-        self.set_pending(label, PendingChannel::Pressure, pressure_pa, t);
+        self.set_pending(label, Channel::Pressure, pressure_pa, t);
     }
 
     fn apply_speed_cadence(
@@ -678,11 +760,14 @@ impl LiveAssembler {
         if update.wheel_data {
             self.last_wheel_data_receive_s = Some(t);
         }
-        if let Some(speed_mps) = update.speed_mps {
-            self.set_pending(label, PendingChannel::Speed, speed_mps, t);
-        }
-        if let Some(cadence_rpm) = update.cadence_rpm {
-            self.set_pending(label, PendingChannel::Cadence, cadence_rpm, t);
+        // One value per revolution at its mapped time (see `pulse_times`), not the receive time.
+        for (channel, pulses) in [
+            (Channel::Speed, &update.speed_pulses),
+            (Channel::Cadence, &update.cadence_pulses),
+        ] {
+            for pulse in pulses {
+                self.set_pending(label, channel, pulse.value, pulse.time_s);
+            }
         }
         for (note, implausible_code) in [
             (update.wheel_note, "implausible_speed"),
@@ -715,21 +800,16 @@ impl LiveAssembler {
             (SourceKind::CyclingSpeedCadence.label(), csc),
             (SourceKind::CyclingPower.label(), cp),
         ] {
-            if let Some(speed) = update.speed_mps {
-                self.set_pending(label, PendingChannel::Speed, speed, t);
-            }
-            if let Some(cadence) = update.cadence_rpm {
-                self.set_pending(label, PendingChannel::Cadence, cadence, t);
+            for (channel, pulses) in [
+                (Channel::Speed, &update.speed_pulses),
+                (Channel::Cadence, &update.cadence_pulses),
+            ] {
+                for pulse in pulses {
+                    self.set_pending(label, channel, pulse.value, pulse.time_s);
+                }
             }
         }
     }
-}
-
-#[derive(Debug, Clone, Copy)]
-enum PendingChannel {
-    Speed,
-    Cadence,
-    Pressure,
 }
 
 fn location(label: &str, payload: &[u8]) -> Location {

@@ -20,6 +20,8 @@
 //! - a rate above the plausible maximum is flagged, not reported ([`RevolutionEvent::Implausible`]).
 
 use super::bytes::ByteReader;
+use super::event_clock::EventClock;
+use super::pulse_times::pulses;
 use crate::{Error, Result};
 use serde::{Deserialize, Serialize};
 
@@ -35,6 +37,10 @@ pub const TICKS_PER_S_2048: f64 = 2048.0;
 /// event time wraps every 64 s at 1/1024 s, every 32 s at 1/2048 s; this is the 1/1024 s bound
 /// less a margin, and [`RevolutionTracker`] scales it with the tick rate).
 pub const AMBIGUOUS_AFTER_S_AT_1024: f64 = 60.0;
+
+/// Largest drift (parts per million) of a wheel or crank sensor's clock against the receive clock
+/// that the event-time mapping ([`EventClock`]) follows; sensor crystals are specified at 20–50 ppm.
+pub const EVENT_CLOCK_DRIFT_PPM: f64 = 200.0;
 
 /// One decoded CSC Measurement.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -148,6 +154,10 @@ pub struct RevolutionTracker {
     last_progress_receive_s: Option<f64>,
     /// Whether the last reported rate was non-zero (so a decay to 0 is still to be reported).
     moving: bool,
+    /// Maps the event times onto the receive clock.
+    clock: EventClock,
+    /// The last reading's event time on the receive clock, s.
+    last_event_receive_s: Option<f64>,
 }
 
 impl RevolutionTracker {
@@ -173,7 +183,20 @@ impl RevolutionTracker {
             last: None,
             last_progress_receive_s: None,
             moving: false,
+            clock: EventClock::new(ticks_per_s, EVENT_CLOCK_DRIFT_PPM),
+            last_event_receive_s: None,
         }
+    }
+
+    /// The last reading's event time mapped onto the receive clock (see [`EventClock`]), s: where
+    /// the revolution that ended the last reported rate happened on the rows' timeline.
+    pub fn last_event_receive_s(&self) -> Option<f64> {
+        self.last_event_receive_s
+    }
+
+    /// Receive time without a new revolution after which the rate decays to 0, s.
+    pub fn decay_timeout_s(&self) -> f64 {
+        self.decay_timeout_s
     }
 
     fn half_range(&self) -> u32 {
@@ -193,18 +216,23 @@ impl RevolutionTracker {
             event_time,
         };
         let Some(previous) = self.last else {
+            self.last_event_receive_s = Some(self.clock.map(event_time, receive_time_s));
             self.resync(current, receive_time_s);
             return RevolutionEvent::First;
         };
         let delta_revolutions =
             revolutions.wrapping_sub(previous.revolutions) & self.revolution_mask;
         if delta_revolutions >= self.half_range() {
+            // A reboot restarts the sensor's clock too.
+            self.clock.reset();
+            self.last_event_receive_s = Some(self.clock.map(event_time, receive_time_s));
             self.resync(current, receive_time_s);
             return RevolutionEvent::CounterReset {
                 previous: previous.revolutions,
                 current: revolutions,
             };
         }
+        self.last_event_receive_s = Some(self.clock.map(event_time, receive_time_s));
         if delta_revolutions == 0 {
             // No new revolution. The event time should not have moved either; if it did, keep it.
             self.last = Some(current);
@@ -305,6 +333,15 @@ impl SpeedCadenceSettings {
     }
 }
 
+/// A value at a time on the receive clock.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct TimedValue {
+    /// Receive-clock time, s.
+    pub time_s: f64,
+    /// The value (m/s or rpm).
+    pub value: f64,
+}
+
 /// A note about one channel of one notification, for counting and warnings.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub enum ChannelNote {
@@ -321,8 +358,15 @@ pub enum ChannelNote {
 pub struct SpeedCadenceUpdate {
     /// A new wheel speed, m/s (0 after the decay timeout).
     pub speed_mps: Option<f64>,
+    /// Speeds (m/s) to put on the rows, each at its time on the receive clock: one per revolution
+    /// at its end, as a ride file holds them (the intermediate revolutions spread evenly over the
+    /// span; see [`super::pulse_times`]), and a decay to 0 at the receive time.
+    /// `speed_mps` is the mean over this notification's revolutions.
+    pub speed_pulses: Vec<TimedValue>,
     /// A new crank cadence, rpm (0 after the decay timeout).
     pub cadence_rpm: Option<f64>,
+    /// Cadences (rpm) to put on the rows, as `speed_pulses`.
+    pub cadence_pulses: Vec<TimedValue>,
     /// Notes on the wheel channel.
     pub wheel_note: Option<ChannelNote>,
     /// Notes on the crank channel.
@@ -383,7 +427,9 @@ impl SpeedCadence {
         let (cadence_rpm, crank_note) = channel(crank_event, 60.0);
         SpeedCadenceUpdate {
             speed_mps,
+            speed_pulses: channel_pulses(wheel_event, &self.wheel, circumference_m, receive_time_s),
             cadence_rpm,
+            cadence_pulses: channel_pulses(crank_event, &self.crank, 60.0, receive_time_s),
             wheel_note,
             crank_note,
             wheel_data: wheel.is_some(),
@@ -393,6 +439,43 @@ impl SpeedCadence {
     /// Reports decays to 0 that are due at `receive_time_s`, without a notification.
     pub fn check_decay(&mut self, receive_time_s: f64) -> SpeedCadenceUpdate {
         self.update(None, None, receive_time_s)
+    }
+}
+
+/// The per-revolution values (channel unit: `scale` per revolution per second) of a tracker event,
+/// at their times on the receive clock (see [`super::pulse_times`]); a decay to 0 at the receive
+/// time.
+fn channel_pulses(
+    event: RevolutionEvent,
+    tracker: &RevolutionTracker,
+    scale: f64,
+    receive_time_s: f64,
+) -> Vec<TimedValue> {
+    match event {
+        RevolutionEvent::Rate {
+            revolutions,
+            duration_s,
+            ..
+        } => tracker
+            .last_event_receive_s()
+            .map_or_else(Vec::new, |last_event_s| {
+                pulses(revolutions, duration_s, last_event_s)
+                    .into_iter()
+                    .map(|p| TimedValue {
+                        time_s: p.time_s,
+                        value: p.revolutions_per_s * scale,
+                    })
+                    .collect()
+            }),
+        // The wheel stopped: 0 from `decay_timeout_s` after its last revolution, as a
+        // one-pulse-per-revolution sensor's file holds it (never later than now).
+        RevolutionEvent::Stopped => vec![TimedValue {
+            time_s: tracker.last_event_receive_s().map_or(receive_time_s, |t| {
+                (t + tracker.decay_timeout_s()).min(receive_time_s)
+            }),
+            value: 0.0,
+        }],
+        _ => Vec::new(),
     }
 }
 

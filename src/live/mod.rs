@@ -43,6 +43,9 @@ mod bytes;
 pub mod csc;
 pub mod cycling_power;
 pub mod environmental;
+pub mod event_clock;
+pub mod held_rows;
+pub mod pulse_times;
 pub mod thingy;
 pub mod veloframe_imu;
 

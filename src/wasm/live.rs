@@ -13,6 +13,7 @@
 
 use wasm_bindgen::prelude::*;
 
+use crate::analysis::Calibration;
 use crate::estimate::{Estimator, Settings};
 use crate::live::thingy::ThingyMotionConfig;
 use crate::live::veloframe_imu::{encode_frame, ImuFormat};
@@ -227,11 +228,29 @@ impl LiveSession {
         self.samples.len() - before
     }
 
+    /// Settles the rows the assembler holds open for late speeds and cadences (the ride or the
+    /// replay ended, or the sources went quiet): they go to the recording and the estimator.
+    /// Returns how many rows were added.
+    pub fn flush(&mut self) -> usize {
+        self.assembler.flush();
+        self.drain()
+    }
+
     /// The estimate so far (status, reasons, `rotation_sf_to_bf`, `roll_pitch_yaw_deg`, biases,
     /// event counts, `time_to_orientation_s` …) as a plain JS object. Drains first.
     pub fn estimate(&mut self) -> Result<JsValue, JsError> {
         self.drain();
         to_js(&self.estimator.estimate())
+    }
+
+    /// The current estimate as the calibration file the dashboard exports (JSON, `schema:
+    /// "veloframe.calibration/1"`), `source_name` naming the recording; an `Error` saying why
+    /// while the mounting is not known yet. Drains first.
+    #[wasm_bindgen(js_name = calibrationJson)]
+    pub fn calibration_json(&mut self, source_name: &str) -> Result<String, JsError> {
+        self.drain();
+        let calibration = Calibration::from_estimate(&self.estimator.estimate(), source_name)?;
+        Ok(calibration.to_json())
     }
 
     /// The estimator's snapshots over time (time, rotation, roll/pitch/yaw, status), the last
@@ -266,11 +285,11 @@ impl LiveSession {
         columns(&self.samples)
     }
 
-    /// Rows recorded so far (after draining).
+    /// Rows recorded so far (after draining), including the rows still held open.
     #[wasm_bindgen(js_name = sampleCount)]
     pub fn sample_count(&mut self) -> usize {
         self.drain();
-        self.samples.len()
+        self.samples.len() + self.assembler.status().samples_held
     }
 
     /// The assembler's status: per source received/decoded/rejected counts with reasons, the
@@ -280,11 +299,18 @@ impl LiveSession {
         to_js(&self.assembler.status())
     }
 
-    /// The whole recording as canonical ride CSV text.
+    /// The whole recording as canonical ride CSV text, with the rows still held open as they are
+    /// now (a later speed may still land on them; [`LiveSession::flush`] settles them).
     #[wasm_bindgen(js_name = rideCsv)]
     pub fn ride_csv(&mut self) -> Result<String, JsError> {
         self.drain();
-        canonical_csv(&self.samples).map_err(|e| js_error("rideCsv", e))
+        let held: Vec<Sample> = self.assembler.held_rows().copied().collect();
+        if held.is_empty() {
+            return canonical_csv(&self.samples).map_err(|e| js_error("rideCsv", e));
+        }
+        let mut rows = self.samples.clone();
+        rows.extend(held);
+        canonical_csv(&rows).map_err(|e| js_error("rideCsv", e))
     }
 }
 
