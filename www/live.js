@@ -1,3 +1,4 @@
+// @ts-nocheck — DOM wiring; the helper modules are checked (// @ts-check).
 // The live page's wiring: sources (Bluetooth links, phone sensors) → records on one ride clock →
 // IndexedDB recorder and the worker (wasm LiveSession) → columns in fixed sliding windows → plots
 // redrawn at most once per animation frame. Nothing is decoded or estimated here.
@@ -6,6 +7,8 @@ import { BLE_SOURCES, BleLink, bluetoothUnavailableReason, explainBluetoothError
 import { startMotion, startGeolocation, motionUnavailableReason } from "./phone.js";
 import { Recorder } from "./recorder.js";
 import { COLORS, fmtTime } from "./common.js";
+import { ScreenAwake } from "./wake-lock.js";
+import { renderReasons, renderBound } from "./reasons.js";
 
 const $ = (id) => document.getElementById(id);
 const COLUMN_NAMES = ["time_s", "acc_x_mps2", "acc_y_mps2", "acc_z_mps2", "gyro_x_dps", "gyro_y_dps", "gyro_z_dps", "speed_mps", "cadence_rpm", "pressure_pa"];
@@ -13,6 +16,10 @@ const COLUMN_NAMES = ["time_s", "acc_x_mps2", "acc_y_mps2", "acc_z_mps2", "gyro_
 const CAPACITY = 120 * 250 * 2;
 const SEND_INTERVAL_MS = 50;
 const SAVE_INTERVAL_MS = 1000;
+/** No record for this long (wall time) settles the rows held for late wheel speeds. */
+const IDLE_FLUSH_MS = 2000;
+/** Records per message when a replay runs as fast as possible. */
+const REPLAY_CHUNK = 5000;
 const STATUS_WORDS = {
   uncalibrated: "Not calibrated yet: keep riding (brake, accelerate, ride straight).",
   orientation_found: "Mounting found; the accelerometer biases are not known yet.",
@@ -45,6 +52,12 @@ const state = {
   nextId: 1,
   pushErrors: 0,
   lastErrors: [],
+  lastRecordMs: 0, // wall time of the latest source record
+  flushSent: true, // a flush record followed the latest source record
+  replaying: false,
+  wakeLocked: false,
+  wakeLockRequests: 0,
+  swVersion: null,
 };
 window.veloframeLive = state; // read by the browser tests
 
@@ -91,8 +104,10 @@ async function ensureRecording() {
   if (state.stored) await resumeStored(); // never overwrite a stored recording silently
   if (state.recording) return;
   state.epochMs = performance.timeOrigin + performance.now();
+  applyWheelCircumference(); // before any record can reach the worker
   state.recording = true;
   await state.recorder?.begin(state.epochMs).catch((e) => showError(`The recording cannot be saved: ${e.message}`));
+  if (state.recorder?.meta) state.recorder.meta.wheel_circumference_m = Number($("wheel-circumference").value);
   enableRecordingButtons();
 }
 
@@ -100,9 +115,27 @@ function onRecord(rec) {
   if (!state.recording) return;
   const t_s = rideTime(rec.t_ms);
   const { t_ms, ...rest } = rec;
-  const stored = { ...rest, t_s };
+  addRecord({ ...rest, t_s });
+}
+
+/** A record on the ride clock: to the worker (next batch) and the recording. */
+function addRecord(stored) {
   state.outbox.push(stored);
   state.recorder?.append(stored);
+  if (stored.k !== "flush") {
+    state.lastRecordMs = performance.now();
+    state.flushSent = false;
+  }
+}
+
+/** When the sources went quiet, settle the rows held for late speeds (recorded, so a resumed
+ * recording replays the same rows). */
+function idleFlush() {
+  if (!state.recording || state.flushSent || state.replaying) return;
+  if (performance.now() - state.lastRecordMs < IDLE_FLUSH_MS) return;
+  if (!state.status?.samples_held) return;
+  state.flushSent = true;
+  addRecord({ k: "flush", t_s: rideTime(performance.now()) });
 }
 
 function note(text, level = "info") {
@@ -135,6 +168,8 @@ function onWorkerMessage(msg) {
       state.kinds = msg.kinds;
       state.thingyConfig = msg.thingyConfig;
       $("version").textContent = `v${msg.version}`;
+      state.defaultSettings = msg.settings;
+      state.version = msg.version;
       setStatus("Ready: choose sources and connect.");
       document.body.dataset.state = "ready";
       flushOutbox();
@@ -160,6 +195,13 @@ function onWorkerMessage(msg) {
       state.dirty = true;
       if (msg.replay) state.replayDone?.();
       break;
+    case "calibration":
+    case "replay-file": {
+      const w = state.csvWaiters.get(msg.id);
+      state.csvWaiters.delete(msg.id);
+      w?.(msg);
+      break;
+    }
     case "csv": {
       const w = state.csvWaiters.get(msg.id);
       state.csvWaiters.delete(msg.id);
@@ -175,11 +217,16 @@ function onWorkerMessage(msg) {
 }
 
 function requestCsv() {
+  return ask({ type: "csv" });
+}
+
+/** Sends a request to the worker (after the pending records) and waits for its answer. */
+function ask(msg, transfer = []) {
   flushOutbox();
   const id = state.nextId++;
   return new Promise((ok) => {
     state.csvWaiters.set(id, ok);
-    state.worker.postMessage({ type: "csv", id });
+    state.worker.postMessage({ ...msg, id }, transfer);
   });
 }
 
@@ -197,6 +244,23 @@ function showError(text) {
 function enableRecordingButtons() {
   $("download").disabled = !state.recording;
   $("discard").disabled = !state.recording;
+  $("export-calibration").disabled = !state.recording;
+}
+
+// -------------------------------------------------------------------- wake lock
+const awake = new ScreenAwake((on, problem) => {
+  state.wakeLocked = on;
+  document.body.dataset.awake = on ? "on" : "off";
+  if (problem) note(problem, "warn");
+});
+
+/** Keeps the screen on while any source records; lets it sleep when none does. */
+function updateWakeLock() {
+  const active = state.replaying || state.phoneStops.length > 0 || state.links.some((l) => !l.closed);
+  if (active && state.recording && !awake.wanted) {
+    state.wakeLockRequests++;
+    awake.request();
+  } else if (!active && awake.wanted) awake.release();
 }
 
 function dl(name, value) {
@@ -222,7 +286,12 @@ function renderDevices() {
     b.type = "button";
     b.textContent = "Disconnect";
     b.disabled = l.closed;
-    b.onclick = () => l.close();
+    b.onclick = async () => {
+      await l.close();
+      l.closed = true;
+      updateWakeLock();
+      state.dirty = true;
+    };
     li.append(b);
     items.push(li);
   }
@@ -281,7 +350,9 @@ function renderEstimate() {
   el.textContent = STATUS_WORDS[e.status] ?? e.status;
   el.className = `status-text ${e.status}`;
   el.dataset.status = e.status;
-  $("estimate-reasons").replaceChildren(...(e.reasons ?? []).map((r) => Object.assign(document.createElement("li"), { textContent: r })));
+  document.body.dataset.status = e.status;
+  renderReasons($("estimate-reasons"), e);
+  renderBound($("estimate-bound"), e);
   const facts = [];
   if (e.roll_pitch_yaw_deg) facts.push(...dl("roll, pitch, yaw", e.roll_pitch_yaw_deg.map((v) => `${v.toFixed(1)}°`).join(", ")));
   if (e.orientation_uncertainty_deg != null) facts.push(...dl("uncertainty", `±${e.orientation_uncertainty_deg.toFixed(1)}°`));
@@ -460,6 +531,7 @@ async function connectBluetooth() {
     setStatus(`Connecting to ${link.name}…`);
     await link.connect();
     setStatus(`Connected to ${link.name}.`);
+    updateWakeLock();
   } catch (e) {
     link.closed = true;
     link.uiState = "failed";
@@ -500,6 +572,7 @@ async function startPhone() {
   }
   if (problems.length) showError(problems.join(" "));
   if (started.length) {
+    updateWakeLock();
     $("phone-start").disabled = true;
     $("phone-stop").disabled = false;
     note(`Phone sensors started: ${started.join(", ")}.`);
@@ -513,7 +586,110 @@ function stopPhone() {
   $("phone-start").disabled = false;
   $("phone-stop").disabled = true;
   note("Phone sensors stopped.");
+  updateWakeLock();
   state.dirty = true;
+}
+
+/** A new, empty session with the wheel circumference from the page (before any record). */
+function applyWheelCircumference(circumferenceM = Number($("wheel-circumference").value)) {
+  if (!state.defaultSettings || !(circumferenceM > 0)) return;
+  const settings = structuredClone(state.defaultSettings);
+  settings.speed_cadence.wheel_circumference_m = circumferenceM;
+  state.worker.postMessage({ type: "reset", settings });
+  // Kept with the recording, so resuming it decodes the same speeds.
+  if (state.recorder?.meta) state.recorder.meta.wheel_circumference_m = circumferenceM;
+}
+
+// -------------------------------------------------------------------- replay a ride file as live
+async function replayFile() {
+  const file = $("replay-file").files?.[0];
+  if (!file) {
+    showError("Choose a ride file to replay first.");
+    return;
+  }
+  showError(null);
+  $("replay-start").disabled = true;
+  state.replaying = true;
+  try {
+    setStatus(`Reading ${file.name}…`);
+    const bytes = await file.arrayBuffer();
+    const got = await ask({ type: "replay-file", name: file.name, bytes }, [bytes]);
+    if (got.error) throw new Error(`${file.name}: ${got.error}`);
+    if (state.recording && state.samples > 0) {
+      if (!confirm("Replaying starts a new recording: discard the current one?")) return;
+      await discard({ ask: false });
+    }
+    await ensureRecording();
+    // The file's own wheel circumference (from its speeds), so its speeds come back as they are.
+    $("wheel-circumference").value = got.circumference_m.toFixed(3);
+    applyWheelCircumference(got.circumference_m);
+    note(`Replaying ${file.name}: ${got.records.length} notifications, ${fmtTime(got.duration_s)}, wheel ${got.circumference_m.toFixed(3)} m.`);
+    updateWakeLock();
+    await playRecords(got.records, $("replay-speed").value);
+    addRecord({ k: "flush", t_s: got.records[got.records.length - 1]?.t_s ?? 0 });
+    state.flushSent = true;
+    await requestCsv(); // the worker has taken every record (and the flush)
+    note(`Replay of ${file.name} ended.`);
+    setStatus(`Replay ended: ${state.samples} rows.`);
+  } catch (e) {
+    showError(e.message);
+  } finally {
+    state.replaying = false;
+    $("replay-start").disabled = false;
+    updateWakeLock();
+    state.dirty = true;
+  }
+}
+
+/** Feeds records (file times from 0) at `speed` × real time ("max": as fast as possible). */
+async function playRecords(records, speed) {
+  const t0 = rideTime(performance.now());
+  if (speed === "max") {
+    for (let i = 0; i < records.length; i += REPLAY_CHUNK) {
+      for (const r of records.slice(i, i + REPLAY_CHUNK)) addRecord({ ...r, t_s: r.t_s + t0 });
+      await requestCsvCount();
+    }
+    return;
+  }
+  const factor = Number(speed);
+  const wall0 = performance.now();
+  let i = 0;
+  while (i < records.length) {
+    const due = ((performance.now() - wall0) / 1000) * factor;
+    while (i < records.length && records[i].t_s <= due) addRecord({ ...records[i], t_s: records[i++].t_s + t0 });
+    await new Promise((ok) => setTimeout(ok, SEND_INTERVAL_MS));
+  }
+}
+
+/** Waits until the worker has taken the records sent so far (back-pressure for "max"). */
+function requestCsvCount() {
+  return ask({ type: "count" });
+}
+
+// -------------------------------------------------------------------- calibration export
+async function exportCalibration() {
+  const got = await ask({ type: "calibration", name: `veloframe-live-${startedStamp()}` });
+  if (got.error) {
+    showError(`No calibration yet: ${got.error}`);
+    return;
+  }
+  showError(null);
+  save(new Blob([got.text], { type: "application/json" }), `veloframe-live-${startedStamp()}.calibration.json`);
+  note("Exported the calibration (veloframe.calibration/1).");
+}
+
+function startedStamp() {
+  return new Date(state.epochMs ?? Date.now()).toISOString().replace(/[:]/g, "-").slice(0, 19);
+}
+
+function save(blob, name) {
+  const a = document.createElement("a");
+  a.download = name;
+  a.href = URL.createObjectURL(blob);
+  document.body.append(a);
+  a.click();
+  a.remove();
+  setTimeout(() => URL.revokeObjectURL(a.href), 10_000);
 }
 
 // -------------------------------------------------------------------- recording: resume, download, discard
@@ -539,6 +715,7 @@ async function resumeStored() {
   state.epochMs = meta.started_epoch_ms;
   state.recorder.resume(meta);
   state.recording = true;
+  if (meta.wheel_circumference_m) applyWheelCircumference(meta.wheel_circumference_m);
   await replay(records);
   note(`Resumed the stored recording (${records.length} records).`);
   enableRecordingButtons();
@@ -547,15 +724,7 @@ async function resumeStored() {
 
 async function download() {
   const msg = await requestCsv();
-  const blob = new Blob([msg.text], { type: "text/csv" });
-  const a = document.createElement("a");
-  const started = new Date(state.epochMs ?? Date.now()).toISOString().replace(/[:]/g, "-").slice(0, 19);
-  a.download = `veloframe-live-${started}.csv`;
-  a.href = URL.createObjectURL(blob);
-  document.body.append(a);
-  a.click();
-  a.remove();
-  setTimeout(() => URL.revokeObjectURL(a.href), 10_000);
+  save(new Blob([msg.text], { type: "text/csv" }), `veloframe-live-${startedStamp()}.csv`);
   note(`Downloaded ${msg.samples} rows as ride CSV.`);
 }
 
@@ -566,8 +735,8 @@ async function downloadStored() {
   await download();
 }
 
-async function discard() {
-  if (!confirm("Discard the recording? The rows received so far will be deleted from this device.")) return;
+async function discard({ ask: asking = true } = {}) {
+  if (asking && !confirm("Discard the recording? The rows received so far will be deleted from this device.")) return;
   for (const l of state.links) await l.close();
   state.links = [];
   if (state.phoneStops.length) stopPhone();
@@ -583,6 +752,7 @@ async function discard() {
   $("resume").hidden = true;
   state.worker.postMessage({ type: "reset" });
   enableRecordingButtons();
+  updateWakeLock();
   setStatus("Recording discarded.");
 }
 
@@ -631,7 +801,9 @@ async function main() {
   $("phone-start").onclick = startPhone;
   $("phone-stop").onclick = stopPhone;
   $("download").onclick = download;
-  $("discard").onclick = discard;
+  $("discard").onclick = () => discard();
+  $("export-calibration").onclick = exportCalibration;
+  $("replay-start").onclick = replayFile;
   $("resume-continue").onclick = resumeStored;
   $("resume-download").onclick = downloadStored;
   $("resume-discard").onclick = discard;
@@ -639,7 +811,11 @@ async function main() {
     state.windowS = Number($("window").value);
     state.dirty = true;
   };
-  setInterval(flushOutbox, SEND_INTERVAL_MS);
+  setInterval(() => {
+    idleFlush();
+    flushOutbox();
+  }, SEND_INTERVAL_MS);
+  registerServiceWorker();
   setInterval(() => state.recorder?.flush().catch((e) => showError(`Saving failed: ${e.message}`)), SAVE_INTERVAL_MS);
   const save = () => {
     flushOutbox();
@@ -649,6 +825,24 @@ async function main() {
   document.addEventListener("visibilitychange", () => document.visibilityState === "hidden" && save());
   requestAnimationFrame(frame);
   renderDevices();
+}
+
+// -------------------------------------------------------------------- offline (service worker)
+/** Installs the service worker (sw.js, its cache named by the wasm build's version). A new
+ * version installs in the background and takes over on the next start, never mid-ride. */
+function registerServiceWorker() {
+  if (!("serviceWorker" in navigator)) return;
+  const waitForVersion = () =>
+    state.version
+      ? navigator.serviceWorker.register(`sw.js?v=${encodeURIComponent(state.version)}`).then(
+          (reg) => {
+            state.swVersion = state.version;
+            if (reg.waiting) note("An update is ready: it takes effect the next time the page starts.");
+          },
+          (e) => note(`Offline use is not available: ${e.message}`, "warn"),
+        )
+      : setTimeout(waitForVersion, 200);
+  waitForVersion();
 }
 
 main().catch((e) => showError(`The live page failed to start: ${e.message}`));

@@ -92,13 +92,14 @@ export function syntheticRide({ durationS = 60, rateHz = 100, rpyDeg = [8, -12, 
 }
 
 /**
- * A ride from canonical ride CSV text (e.g. a simulated ride from the dashboard binding's
+ * A ride from canonical ride CSV text (`pulses`: the speed and cadence cells as they are, NaN
+ * where empty) (e.g. a simulated ride from the dashboard binding's
  * `Session.simulate(...).rideCsv()`): the sparse speed, cadence and pressure columns are held
  * between their updates, as the sensors' state would be.
  */
 export function rideFromCsv(text) {
   const { rows } = parseCsv(text);
-  const ride = { times_s: [], accelerometer_mps2: [], gyroscope_dps: [], speed_mps: [], cadence_rpm: [], pressure_pa: [] };
+  const ride = { times_s: [], accelerometer_mps2: [], gyroscope_dps: [], speed_mps: [], cadence_rpm: [], pressure_pa: [], pulses: { speed_mps: [], cadence_rpm: [] } };
   let speed = 0;
   let cadence = 0;
   let pressure = NaN;
@@ -112,6 +113,8 @@ export function rideFromCsv(text) {
     ride.speed_mps.push(speed);
     ride.cadence_rpm.push(cadence);
     ride.pressure_pa.push(pressure);
+    ride.pulses.speed_mps.push(r[7]);
+    ride.pulses.cadence_rpm.push(r[8]);
   }
   return ride;
 }
@@ -119,10 +122,11 @@ export function rideFromCsv(text) {
 /**
  * The notification stream a veloframe IMU + CSC sensor would send for `ride`: frames built with
  * the Rust encoder (`LiveSession.encodeImuFrame`), `samplesPerFrame` per notification, CSC
- * measurements once a second. Each item: {uuid, bytes: number[], t_ms} with t_ms relative to the
+ * measurements once a second: revolutions from the speed integrated over a `circumferenceM`
+ * wheel, or, given `pulses` (a ride file's speed and cadence cells), one per non-empty value. Each item: {uuid, bytes: number[], t_ms} with t_ms relative to the
  * stream start (the receive time of the frame's last sample).
  */
-export function notificationStream(vf, ride, { samplesPerFrame = 1, circumferenceM = 2.13, lsbPerG = 16384, lsbPerDps = 16.4, dropFrames = [] } = {}) {
+export function notificationStream(vf, ride, { samplesPerFrame = 1, circumferenceM = 2.13, lsbPerG = 16384, lsbPerDps = 16.4, dropFrames = [], pulses = null } = {}) {
   const intervalUs = Math.round(1e6 / (1 / (ride.times_s[1] - ride.times_s[0])));
   const format = vf.LiveSession.encodeImuFormat(intervalUs, lsbPerG, lsbPerDps);
   const accScale = Math.fround(lsbPerG) / G;
@@ -154,10 +158,16 @@ export function notificationStream(vf, ride, { samplesPerFrame = 1, circumferenc
   const dt = ride.times_s[1] - ride.times_s[0];
   for (let i = 0; i < ride.times_s.length; i++) {
     const t = ride.times_s[i];
-    dist += ride.speed_mps[i] * dt;
-    while (dist >= (revs + 1) * circumferenceM) { revs++; lastWheelEvent = t; }
-    crankPhase += (ride.cadence_rpm[i] / 60) * dt;
-    while (crankPhase >= crankRevs + 1) { crankRevs++; lastCrankEvent = t; }
+    if (pulses) {
+      // The ride file's own pulses: one speed (cadence) value per revolution, at its end.
+      if (pulses.speed_mps[i] > 0) { revs++; lastWheelEvent = t; }
+      if (pulses.cadence_rpm[i] > 0) { crankRevs++; lastCrankEvent = t; }
+    } else {
+      dist += ride.speed_mps[i] * dt;
+      while (dist >= (revs + 1) * circumferenceM) { revs++; lastWheelEvent = t; }
+      crankPhase += (ride.cadence_rpm[i] / 60) * dt;
+      while (crankPhase >= crankRevs + 1) { crankRevs++; lastCrankEvent = t; }
+    }
     if (i > 0 && Math.round(t * 1000) % 1000 === 0) {
       const b = new Uint8Array(11);
       const dv = new DataView(b.buffer);
