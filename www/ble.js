@@ -1,3 +1,4 @@
+// @ts-check
 // Web Bluetooth for the live page: request a device with the services veloframe decodes, connect,
 // discover, (read the veloframe IMU format / write the Thingy:52 motion rate), subscribe, and
 // reconnect after a drop. Every notification is handed on as a record

@@ -1,4 +1,4 @@
-// @ts-nocheck — DOM wiring; the helper modules are checked (// @ts-check).
+// @ts-check
 // The live page's wiring: sources (Bluetooth links, phone sensors) → records on one ride clock →
 // IndexedDB recorder and the worker (wasm LiveSession) → columns in fixed sliding windows → plots
 // redrawn at most once per animation frame. Nothing is decoded or estimated here.

@@ -1,3 +1,4 @@
+// @ts-check
 // The phone's own sensors for the live page: DeviceMotionEvent (accelerometer including gravity,
 // rotation rate) and Geolocation speed. Records handed on:
 //   {k: "motion", t_ms, acc: [x, y, z] m/s², rot: [alpha, beta, gamma] °/s, interval_ms}

@@ -1,3 +1,4 @@
+// @ts-check
 // IndexedDB persistence of everything the live page receives, so a closed or crashed tab loses
 // nothing. The raw records (notification bytes, motion events, GNSS speeds, with their ride-clock
 // times) are stored in chunks; the wasm assembler is deterministic, so replaying them rebuilds the

@@ -133,6 +133,9 @@ test("offline: the service worker serves the page and the wasm module, and a rep
   const rows = await page.evaluate(() => window.veloframeLive.samples);
   assert.equal(rows, csv.trim().split("\n").length - 1);
   // The phone layout (docs/img/live-phone.png is copied from here).
+  await page.evaluate(() => scrollTo(0, 0));
+  const width = await page.evaluate(() => document.documentElement.scrollWidth);
+  assert.ok(width <= 400, `the phone layout is ${width} px wide in a 400 px viewport`);
   await page.screenshot({ path: resolve(ARTIFACTS, "live-phone.png"), fullPage: false });
   assert.deepEqual(page.problems.filter((p) => !p.includes("ERR_INTERNET_DISCONNECTED")), []);
   await context.close();

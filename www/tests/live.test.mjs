@@ -119,7 +119,8 @@ test("a 100 Hz ride through a mock Bluetooth device is recorded exactly, faster 
   const counts = await page.evaluate(() => ({ redraws: window.veloframeLive.redraws, updates: window.veloframeLive.updates }));
   assert.ok(counts.redraws <= counts.updates + 1 && counts.redraws < rows / 10, JSON.stringify(counts));
 
-  // The page converges to the ride's mounting.
+  // The page converges to the ride's mounting (once the rows held for late speeds have settled).
+  await waitSettled(page);
   const est = await page.evaluate(() => ({ estimate: window.veloframeLive.estimate }));
   assert.ok(est.estimate, "the live session reports an estimate");
   assert.ok(est.estimate.rotation_sf_to_bf, `no mounting after the ride: ${est.estimate.reasons?.join("; ")}`);
