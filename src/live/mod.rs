@@ -16,6 +16,10 @@
 //! | Thingy:52 environment | EF680200-… | Pressure EF680202-… (notify) | [`thingy`] |
 //! | veloframe IMU profile | 7E1A0001-… | frames 7E1A0002-… (notify), format 7E1A0003-… (read) | [`veloframe_imu`] |
 //!
+//! Wheel and crank event times are mapped onto the rows' clock ([`event_clock`]), each revolution
+//! becomes one value at its time ([`pulse_times`]), and rows are held open for them
+//! ([`held_rows`]).
+//!
 //! `docs/live.md` says what the browser must request and subscribe to.
 //!
 //! ```
@@ -30,7 +34,10 @@
 //! live.push(csc, &[0x01, 10, 0, 0, 0, 0, 0], 0.5)?;
 //! // One IMU frame (sequence 0, device time 0 µs, one resting sample) received at 1.0 s.
 //! let frame = encode_frame(0, 0, &[[0, 0, 16384, 0, 0, 0]])?;
-//! assert_eq!(live.push(SourceKind::VeloframeImu, &frame, 1.0)?, 1);
+//! // Once a wheel sensor has delivered, rows are held open 4 s for speeds timed in the past
+//! // (see `held_rows`); `flush` settles them.
+//! assert_eq!(live.push(SourceKind::VeloframeImu, &frame, 1.0)?, 0);
+//! assert_eq!(live.flush(), 1);
 //! let rows = live.drain();
 //! assert_eq!(rows[0].time_s, 1.0);
 //! assert!((rows[0].accelerometer_mps2[2] - 9.80665).abs() < 1e-9);
