@@ -77,14 +77,63 @@ node_present() {
     command -v node >/dev/null || apt_install nodejs npm
 }
 
-# Builds the wasm module and its JS glue into www/pkg (what www/ imports).
-build_wasm() {
+# The JavaScript tools (tsc, Prettier, binaryen's wasm-opt, Vite) in scripts/js, from its lockfile.
+# Sets JS_BIN (their bin folder).
+js_tools() {
+    JS_BIN="$ROOT/scripts/js/node_modules/.bin"
+    if [ ! -x "$JS_BIN/wasm-opt" ] || [ ! -x "$JS_BIN/tsc" ] || [ ! -x "$JS_BIN/prettier" ] || [ ! -x "$JS_BIN/vite" ]; then
+        say "installing tsc, prettier, binaryen and vite for the scripts (npm, once)"
+        (cd scripts/js && npm ci --no-audit --no-fund --loglevel=error >&2)
+    fi
+    export JS_BIN
+}
+
+# The version in Cargo.toml (the npm package's version too).
+crate_version() {
+    awk -F'"' '/^version = /{print $2; exit}' Cargo.toml
+}
+
+# Builds the npm package's files into target/npm/package (see scripts/package.sh): the wasm
+# module twice, without the cargo features `sim` and `www` (wasm/, the estimator entry) and with
+# them (wasm-full/, the `veloframe/full` entry the dashboard and the live page use), each through wasm-bindgen (with its .d.ts) and
+# `wasm-opt -Oz` (npm's binaryen: Debian's version 108 cannot read today's rustc output, see
+# docs/package.md), plus the hand-written entries from npm/, the calibration JSON Schema and the
+# licences.
+build_package() {
     wasm_toolchain
     wasm_bindgen_cli
-    say "building the wasm module"
-    "${WASM_CARGO[@]}" build -q --lib --release --target wasm32-unknown-unknown
-    wasm-bindgen --target web --no-typescript --out-dir www/pkg \
-        "$WASM_TARGET_DIR/wasm32-unknown-unknown/release/veloframe.wasm"
+    js_tools
+    local out="$ROOT/target/npm/package" features name
+    rm -rf "$out"
+    mkdir -p "$out"
+    for name in wasm wasm-full; do
+        features=(--no-default-features)
+        [ "$name" = wasm-full ] && features=()
+        say "building the wasm module ($name: ${features[*]})"
+        "${WASM_CARGO[@]}" build -q --lib --profile wasm --target wasm32-unknown-unknown "${features[@]}"
+        wasm-bindgen --target web --out-dir "$out/$name" \
+            "$WASM_TARGET_DIR/wasm32-unknown-unknown/wasm/veloframe.wasm"
+        "$JS_BIN/wasm-opt" -Oz --enable-bulk-memory --enable-nontrapping-float-to-int \
+            --enable-sign-ext --enable-mutable-globals --enable-reference-types --enable-multivalue \
+            "$out/$name/veloframe_bg.wasm" -o "$out/$name/veloframe_bg.wasm"
+    done
+    cp npm/*.js npm/*.d.ts npm/README.md CHANGELOG.md "$out/"
+    node -e '
+        const fs = require("fs");
+        const p = JSON.parse(fs.readFileSync("npm/package.json", "utf8"));
+        p.version = process.argv[1];
+        fs.writeFileSync(process.argv[2], JSON.stringify(p, null, 2) + "\n");
+    ' "$(crate_version)" "$out/package.json"
+    cargo run -q --release --features schema --example calibration_schema > "$out/calibration.schema.json"
+    cp LICENSE-APACHE "$out/LICENSE-APACHE"
+    cp LICENSE-MIT "$out/LICENSE-MIT"
+}
+
+# Builds the package and puts its files into www/pkg (what the dashboard and the live page import).
+build_wasm() {
+    build_package
+    rm -rf www/pkg
+    cp -r target/npm/package www/pkg
 }
 
 # Debian's Chromium for the browser tests (playwright-core drives it; no browser download).
@@ -98,4 +147,44 @@ browser_test_deps() {
         say "installing playwright-core for the browser tests (npm, once)"
         (cd www/tests && { npm ci --no-audit --no-fund --loglevel=error >&2 || npm install --no-audit --no-fund --loglevel=error >&2; })
     fi
+}
+
+# Debian's rustc-web for the MSRV check: its version must be Cargo.toml's rust-version. Sets MSRV.
+msrv_toolchain() {
+    MSRV="$(awk -F'"' '/^rust-version = /{print $2; exit}' Cargo.toml)"
+    if [ ! -x /usr/bin/rustc ] || [ ! -x /usr/bin/cargo ]; then
+        say "installing Debian's rustc-web (rustc $MSRV) for the MSRV check (apt, once)"
+        apt_install rustc-web cargo-web
+    fi
+    /usr/bin/rustc --version | grep -q "^rustc $MSRV" ||
+        die "/usr/bin/rustc is $(/usr/bin/rustc --version), not Cargo.toml's rust-version $MSRV"
+    export MSRV
+}
+
+# The npm package as a user gets it (run after scripts/package.sh): installed from the tarball into
+# an empty folder, examples/embed/estimate.mjs estimates a simulated ride in Node and must give the
+# rotation `veloframe estimate --json` gives (to 1e-9); `tsc --noEmit` type-checks
+# examples/embed/consumer.ts against the shipped .d.ts; Vite builds examples/embed/index.html.
+package_consumer_test() {
+    js_tools
+    local dir="$ROOT/target/npm/consumer" tgz
+    tgz="$ROOT/target/npm/veloframe-$(crate_version).tgz"
+    rm -rf "$dir"
+    mkdir -p "$dir"
+    cp examples/embed/index.html examples/embed/estimate.mjs examples/embed/consumer.ts \
+        examples/embed/tsconfig.json "$dir/"
+    say "npm install the packed package into an empty folder"
+    (cd "$dir" && printf '{"name": "consumer", "private": true, "type": "module"}\n' >package.json &&
+        npm install --no-audit --no-fund --loglevel=error "$tgz" >&2)
+    say "Node: examples/embed/estimate.mjs gives the rotation of veloframe estimate --json"
+    cargo run -q --release -- simulate --scenario commute_hills --seed 3 --duration 600 \
+        --out "$dir/ride.csv"
+    cargo run -q --release -- estimate "$dir/ride.csv" --json >"$dir/cli.json"
+    (cd "$dir" && node estimate.mjs ride.csv >package-estimate.json)
+    node scripts/same-rotation.mjs "$dir/cli.json" "$dir/package-estimate.json" 1e-9
+    say "tsc --noEmit: examples/embed/consumer.ts against the shipped .d.ts"
+    (cd "$dir" && "$JS_BIN/tsc" --noEmit -p tsconfig.json)
+    say "Vite builds examples/embed/index.html from the installed package"
+    "$JS_BIN/vite" build "$dir" --outDir "$dir/dist" --logLevel warn
+    ls "$dir"/dist/assets/*.wasm >/dev/null 2>&1 || die "the Vite build has no wasm asset"
 }

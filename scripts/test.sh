@@ -1,25 +1,74 @@
 #!/usr/bin/env bash
-# Every test the project has, in the order CI runs them: formatting and lints first, then native
-# tests, then the wasm boundary tests in Node, then the browser tests in headless Chromium.
+# Every test the project has, in the order CI runs them; `bash scripts/test.sh STAGE` runs one.
+# Stages: fmt, clippy, doc, msrv, native, wasm, package, browser (no argument: all, in that order).
 source "$(dirname "$0")/lib.sh"
-rust_components
-node_present
 
-say "cargo fmt --check"
-cargo fmt --all -- --check
-say "cargo clippy --all-targets -- -D warnings"
-cargo clippy -q --all-targets -- -D warnings
-say "cargo test (native)"
-cargo test -q
+STAGES=(fmt clippy doc msrv native wasm package browser)
 
-say "wasm tests in Node (wasm-bindgen-test-runner): the dashboard and live bindings"
-wasm_toolchain
-wasm_bindgen_cli
-CARGO_TARGET_WASM32_UNKNOWN_UNKNOWN_RUNNER=wasm-bindgen-test-runner \
-    "${WASM_CARGO[@]}" test --target wasm32-unknown-unknown --test wasm --test wasm_live
+stage_fmt() {
+    rust_components
+    js_tools
+    say "cargo fmt --check"
+    cargo fmt --all -- --check
+    say "prettier --check (www, www/tests, examples/embed, npm)"
+    "$JS_BIN/prettier" --check "www/*.js" "www/tests/**/*.mjs" "examples/embed/*.{html,js,mjs,ts,json}" \
+        "npm/*.{js,ts,json}"
+}
 
-say "browser tests in headless Chromium (node --test, www/tests)"
-chromium_present
-browser_test_deps
-build_wasm
-(cd www/tests && node --test --test-concurrency=1)
+stage_clippy() {
+    rust_components
+    say "cargo clippy --all-targets -- -D warnings (and the library without the simulator)"
+    cargo clippy -q --all-targets -- -D warnings
+    cargo clippy -q --lib --no-default-features -- -D warnings
+}
+
+stage_doc() {
+    say "cargo doc --no-deps (RUSTDOCFLAGS=-D warnings)"
+    RUSTDOCFLAGS="-D warnings" cargo doc -q --no-deps --lib
+}
+
+stage_msrv() {
+    msrv_toolchain
+    say "cargo check --all-targets with rustc $MSRV (Cargo.toml rust-version)"
+    env RUSTC=/usr/bin/rustc RUSTDOC=/usr/bin/rustdoc CARGO_TARGET_DIR="$ROOT/target/msrv" \
+        /usr/bin/cargo check -q --all-targets
+}
+
+stage_native() {
+    say "cargo test (native)"
+    cargo test -q
+}
+
+stage_wasm() {
+    node_present
+    wasm_toolchain
+    wasm_bindgen_cli
+    say "wasm tests in Node (wasm-bindgen-test-runner): the dashboard, package and live bindings"
+    CARGO_TARGET_WASM32_UNKNOWN_UNKNOWN_RUNNER=wasm-bindgen-test-runner \
+        "${WASM_CARGO[@]}" test --target wasm32-unknown-unknown --test wasm --test wasm_live
+}
+
+stage_package() {
+    node_present
+    bash scripts/package.sh
+    package_consumer_test
+}
+
+stage_browser() {
+    node_present
+    chromium_present
+    browser_test_deps
+    build_wasm
+    say "tsc --checkJs: the dashboard's JS against the package's generated .d.ts"
+    "$JS_BIN/tsc" --noEmit -p www/tsconfig.json
+    say "browser tests in headless Chromium (node --test, www/tests)"
+    (cd www/tests && node --test --test-concurrency=1)
+}
+
+if [ $# -gt 1 ]; then die "usage: bash scripts/test.sh [STAGE]; stages: ${STAGES[*]}"; fi
+if [ $# -eq 1 ]; then
+    [[ " ${STAGES[*]} " == *" $1 "* ]] || die "unknown stage $1; stages: ${STAGES[*]}"
+    "stage_$1"
+else
+    for stage in "${STAGES[@]}"; do "stage_$stage"; done
+fi

@@ -7,7 +7,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::estimate::{altitude_from_pressure_m, Estimate};
+use crate::estimate::{altitude_from_pressure_m, Estimate, Estimator};
 use crate::frame::{from_rows, roll_pitch_yaw_deg, vec3};
 use crate::{Error, Result, Sample};
 
@@ -389,7 +389,9 @@ pub fn gyroscope_spectrum(
 }
 
 /// A mounting calibration as the dashboard exports it (`schema` = [`CALIBRATION_SCHEMA`]).
+/// Its JSON Schema (cargo feature `schema`) is printed by `examples/calibration_schema.rs`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct Calibration {
     /// Always [`CALIBRATION_SCHEMA`] for this version.
     pub schema: String,
@@ -600,6 +602,42 @@ pub fn compare_with_truth(
     })
 }
 
+/// How the mounting estimate converged: the geodesic angle (degrees) of each history snapshot to
+/// `truth` when there is one (a simulated ride), else to the estimator's current rotation.
+/// `None` while there is no reference rotation.
+pub fn convergence_deg(
+    estimator: &Estimator,
+    truth_rotation_sf_to_bf: Option<[[f64; 3]; 3]>,
+) -> Option<SparseSeries> {
+    let reference = truth_rotation_sf_to_bf.or_else(|| estimator.estimate().rotation_sf_to_bf)?;
+    let history: Vec<(f64, Option<[[f64; 3]; 3]>)> = estimator
+        .history()
+        .iter()
+        .map(|s| (s.time_s, s.rotation_sf_to_bf))
+        .collect();
+    angles_to_reference_deg(&history, reference)
+}
+
+/// A simulated ride's truth next to an estimate: the rotation error, and the accelerometer bias
+/// error once every axis of the bias is estimated.
+#[cfg(feature = "sim")]
+pub fn compare_estimate_with_truth(
+    estimate: Option<&Estimate>,
+    truth: &crate::sim::Truth,
+) -> Result<TruthComparison> {
+    let rotation = estimate.and_then(|e| e.rotation_sf_to_bf);
+    let bias = estimate
+        .filter(|e| e.acc_bias_known.iter().all(|k| *k))
+        .map(|e| e.acc_bias_sf_mps2);
+    compare_with_truth(
+        rotation,
+        bias,
+        truth.rotation_sf_to_bf,
+        truth.acc_bias_sf_mps2,
+        truth.gyro_bias_sf_dps,
+    )
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -806,6 +844,7 @@ mod tests {
     }
 
     #[test]
+    #[cfg(feature = "sim")]
     fn calibration_from_an_estimate_corrects_like_the_estimator() {
         use crate::estimate::{Estimator, Settings};
         let fresh = Estimator::new(Settings::default()).unwrap();
@@ -836,6 +875,23 @@ mod tests {
         )
         .unwrap();
         assert!(truth.mounting_error_deg.unwrap() < 10.0, "{truth:?}");
+        let both = compare_estimate_with_truth(Some(&e), &ride.truth).unwrap();
+        assert_eq!(both.mounting_error_deg, truth.mounting_error_deg);
+        assert_eq!(
+            both.acc_bias_error_mg.is_some(),
+            e.acc_bias_known.iter().all(|k| *k)
+        );
+        let none = compare_estimate_with_truth(None, &ride.truth).unwrap();
+        assert_eq!(none.mounting_error_deg, None);
+        let to_truth = convergence_deg(&estimator, Some(ride.truth.rotation_sf_to_bf)).unwrap();
+        let last = *to_truth.value.last().unwrap();
+        assert!(
+            (last - truth.mounting_error_deg.unwrap()).abs() < 1.0,
+            "{last}"
+        );
+        let to_final = convergence_deg(&estimator, None).unwrap();
+        assert!(to_final.value.last().unwrap().abs() < 1.0);
+        assert!(convergence_deg(&fresh, None).is_none());
     }
 
     #[test]

@@ -14,30 +14,36 @@
 //!   → wasm / CLI     the bindings (src/wasm/ is the only code importing wasm-bindgen)
 //! ```
 //!
-//! [`sim`] makes rides with known truth for tests and benchmarks.
+//! `sim` (cargo feature `sim`, on by default) makes rides with known truth for tests and
+//! benchmarks.
 //!
 //! ```
+//! # #[cfg(feature = "sim")] {
 //! use veloframe::{sim, Estimator, Settings};
 //! let ride = sim::simulate(&sim::Scenario::named("commute_hills").unwrap(), 1, 300.0);
 //! let mut estimator = Estimator::new(Settings::default()).unwrap();
 //! estimator.update_batch(&ride.samples);
 //! let estimate = estimator.estimate();
 //! assert!(estimate.rotation_sf_to_bf.is_some());
+//! # }
 //! ```
 //!
 //! This file only declares modules and re-exports; each module documents its own part.
 #![deny(missing_docs)]
 
 pub mod analysis;
+pub mod columns;
 pub mod error;
 pub mod estimate;
 pub mod frame;
 pub mod live;
 pub mod read;
 pub mod sample;
+#[cfg(feature = "sim")]
 pub mod sim;
 pub mod wasm;
 
+pub use columns::SampleColumns;
 pub use error::{Error, Location, Result, Warning};
 pub use estimate::{Estimate, Estimator, Settings};
 pub use frame::{Vec3, STANDARD_GRAVITY_MPS2};

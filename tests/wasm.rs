@@ -2,7 +2,7 @@
 //! Native tests cover the numbers; these cover what crosses into JavaScript.
 #![cfg(target_arch = "wasm32")]
 
-use js_sys::{Array, Float64Array, Uint8Array, JSON};
+use js_sys::{Array, Float64Array, Object, Reflect, Uint8Array, JSON};
 use veloframe::wasm::{self, Session};
 use wasm_bindgen::{JsCast, JsValue};
 use wasm_bindgen_test::*;
@@ -20,26 +20,16 @@ fn is_js_error(e: wasm_bindgen::JsError) -> (bool, String) {
     (v.is_instance_of::<js_sys::Error>(), message)
 }
 
+/// One channel of a ride object's `columns` (`readRideBytes`, `simulateRide`).
+fn column(ride: &JsValue, name: &str) -> Vec<f64> {
+    let columns = Reflect::get(ride, &"columns".into()).unwrap();
+    Float64Array::from(Reflect::get(&columns, &name.into()).unwrap()).to_vec()
+}
+
 const GOOD_CSV: &str = "time_s,acc_x_mps2,acc_y_mps2,acc_z_mps2,gyro_x_dps,gyro_y_dps,gyro_z_dps\n\
 0.00,0.1,0.2,9.8,0.0,0.0,0.0\n\
 0.01,0.1,0.2,9.8,0.0,0.0,0.0\n\
 0.02,0.1,0.2,9.8,0.0,0.0,0.0\n";
-
-#[wasm_bindgen_test]
-fn levelling_rotation_turns_a_sideways_sensor_upright() {
-    // Sensor lying with its +x axis up: at rest it reads +g on x.
-    let r = wasm::levelling_rotation(&[9.81, 0.0, 0.0]).unwrap();
-    // Row 2 (bike z in sensor coordinates) is the sensor x axis.
-    let expected = [0.0, 0.0, -1.0, 0.0, 1.0, 0.0, 1.0, 0.0, 0.0];
-    for (got, want) in r.iter().zip(expected) {
-        assert!((got - want).abs() < 1e-12, "{r:?}");
-    }
-}
-
-#[wasm_bindgen_test]
-fn levelling_rotation_rejects_a_short_array_with_an_error_value() {
-    assert!(wasm::levelling_rotation(&[1.0, 2.0]).is_err());
-}
 
 #[wasm_bindgen_test]
 fn a_malformed_file_is_a_js_error_and_the_module_still_works() {
@@ -61,13 +51,19 @@ fn a_malformed_file_is_a_js_error_and_the_module_still_works() {
     // Afterwards the module still reads a good file.
     let s = Session::read(vec!["good.csv".into()], vec![bytes(GOOD_CSV)]).unwrap();
     assert_eq!(s.sample_count(), 3);
-    assert_eq!(s.time(), vec![0.0, 0.01, 0.02]);
-    assert_eq!(s.column("acc_z_mps2").unwrap(), vec![9.8; 3]);
-    assert!(s.column("nope").is_err());
+    assert!(s
+        .decimated_dense(vec!["nope".into()], 0.0, 0.02, 10)
+        .is_err());
     assert!(
-        s.column("bf_acc_x_mps2").is_err(),
+        s.decimated_dense(vec!["bf_acc_x_mps2".into()], 0.0, 0.02, 10)
+            .is_err(),
         "no bike frame before estimation"
     );
+    let ride = wasm::read_ride_bytes(vec!["good.csv".into()], vec![bytes(GOOD_CSV)]).unwrap();
+    assert_eq!(column(&ride, "time_s"), vec![0.0, 0.01, 0.02]);
+    assert_eq!(column(&ride, "acc_z_mps2"), vec![9.8; 3]);
+    let columns = Reflect::get(&ride, &"columns".into()).unwrap();
+    assert!(!Reflect::has(&columns, &"speed_mps".into()).unwrap());
 }
 
 #[wasm_bindgen_test]
@@ -90,7 +86,9 @@ fn decimated_columns_are_float64_arrays_of_one_length() {
     );
     assert_eq!(time.get_index(0), t0);
     // The decimated maximum is the column's maximum.
-    let full = s.column("acc_x_mps2").unwrap();
+    let ride = wasm::simulate_ride(wasm::scenario_names()[0].as_str(), 3, 120.0).unwrap();
+    let full = column(&ride, "acc_x_mps2");
+    assert_eq!(full.len(), n, "the same simulation as the session's");
     let max_full = full.iter().cloned().fold(f64::MIN, f64::max);
     let max_dec = acc.to_vec().into_iter().fold(f64::MIN, f64::max);
     assert_eq!(max_full, max_dec);
@@ -156,12 +154,69 @@ fn exports_are_versioned_json_and_one_csv_row_per_sample() {
     assert_eq!(json["rotation_sf_to_bf"].as_array().unwrap().len(), 3);
     let csv = s.bike_frame_csv().unwrap();
     assert_eq!(csv.lines().count(), s.sample_count() + 1);
-    assert_eq!(s.column("bf_acc_z_mps2").unwrap().len(), s.sample_count());
+    let ride = wasm::simulate_ride("commute_hills", 11, 600.0).unwrap();
+    let columns = Reflect::get(&ride, &"columns".into()).unwrap();
+    let calibration = JsValue::from_str(&s.calibration_json().unwrap());
+    let bike = wasm::apply_calibration(calibration, columns).unwrap();
+    let z = Float64Array::from(Reflect::get(&bike, &"acc_z_mps2".into()).unwrap()).to_vec();
+    assert_eq!(z.len(), s.sample_count());
     // At rest-ish on average the bike-frame z axis carries gravity.
-    let z = s.column("bf_acc_z_mps2").unwrap();
     let mean_z = z.iter().sum::<f64>() / z.len() as f64;
     assert!((mean_z - 9.8).abs() < 0.3, "{mean_z}");
     let raw = s.ride_csv().unwrap();
     let back = Session::read(vec!["ride.csv".into()], vec![bytes(&raw)]).unwrap();
     assert_eq!(back.sample_count(), s.sample_count());
+}
+
+#[wasm_bindgen_test]
+fn the_streaming_estimator_gives_the_sessions_estimate_and_names_bad_channels() {
+    let ride = wasm::simulate_ride("commute_hills", 11, 600.0).unwrap();
+    let columns = Reflect::get(&ride, &"columns".into()).unwrap();
+    let mut estimator = wasm::StreamingEstimator::new(None).unwrap();
+    let (_, message) = is_js_error(estimator.calibration(None).err().unwrap());
+    assert!(message.contains("not calibrated yet"), "{message}");
+    let seen = estimator.push(columns.clone()).unwrap();
+    let mut session = Session::simulate("commute_hills", 11, 600.0).unwrap();
+    session.start(JsValue::UNDEFINED).unwrap();
+    session.feed(usize::MAX).unwrap();
+    assert_eq!(seen, session.sample_count() as f64);
+    let rotation = |e: JsValue| {
+        String::from(
+            JSON::stringify(&Reflect::get(&e, &"rotation_sf_to_bf".into()).unwrap()).unwrap(),
+        )
+    };
+    let streamed = rotation(estimator.estimate().unwrap());
+    assert!(streamed.starts_with("[["), "{streamed}");
+    assert_eq!(streamed, rotation(session.estimate().unwrap()));
+    let calibration = estimator.calibration(Some("ride".into())).unwrap();
+    let schema = Reflect::get(&calibration, &"schema".into()).unwrap();
+    assert_eq!(schema.as_string().unwrap(), "veloframe.calibration/1");
+    // A short channel is an Error naming it, and nothing is fed.
+    let short = Object::new();
+    for name in [
+        "time_s",
+        "acc_x_mps2",
+        "acc_y_mps2",
+        "acc_z_mps2",
+        "gyro_x_dps",
+        "gyro_z_dps",
+    ] {
+        Reflect::set(&short, &name.into(), &Float64Array::from(&[0.0, 0.01][..])).unwrap();
+    }
+    Reflect::set(
+        &short,
+        &"gyro_y_dps".into(),
+        &Float64Array::from(&[0.0][..]),
+    )
+    .unwrap();
+    let (is_error, message) = is_js_error(estimator.push(short.into()).err().unwrap());
+    assert!(
+        is_error && message.contains("gyro_y_dps has 1 values"),
+        "{message}"
+    );
+    estimator.reset().unwrap();
+    let fresh = estimator.estimate().unwrap();
+    assert_eq!(Reflect::get(&fresh, &"samples_seen".into()).unwrap(), 0.0);
+    let bad = JsValue::from(JSON::parse(r#"{"method": "nonsense"}"#).unwrap());
+    assert!(is_js_error(wasm::StreamingEstimator::new(Some(bad)).err().unwrap()).0);
 }

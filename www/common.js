@@ -1,3 +1,4 @@
+// @ts-check
 // Shared by the dashboard (main.js, plots.js) and the live page (live.js): the ride-time format,
 // the x/y/z plot colours and standard gravity.
 

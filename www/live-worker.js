@@ -8,9 +8,9 @@
 //                {type: "update", columns, status, estimate, samples, pushed, errors, replay}
 //                {type: "csv", id, text, samples}
 //                {type: "error", message}
-import init, * as vf from "./pkg/veloframe.js";
+import * as vf from "./pkg/full.js";
 
-const ready = init();
+const ready = vf.init();
 let session = null;
 let pushErrors = 0;
 let lastErrors = [];

@@ -1,3 +1,4 @@
+// @ts-check
 // The page's wiring: the worker (which runs the wasm core), the file picker and drop zone, the
 // result card, the plots, the 3D view, the event table and the exports. No estimation or parsing
 // happens here: every number shown comes from the wasm core.
@@ -5,7 +6,14 @@ import { Plots } from "./plots.js";
 import { AxesView } from "./view3d.js";
 import { reportBlob } from "./report.js";
 import { G_MPS2, fmtTime } from "./common.js";
+import { WorkerRequests } from "./worker-requests.js";
 
+/**
+ * An element of index.html by id. Typed `any`: which kind of element each id is (input, select,
+ * table, button) is fixed by the markup, not known to the type checker.
+ * @param {string} id
+ * @returns {any}
+ */
 const $ = (id) => document.getElementById(id);
 const EXPORTS = ["export-json", "export-csv", "export-png", "export-ride"];
 const DEMO = { scenario: "commute_hills", seed: 1, minutes: 15 };
@@ -19,15 +27,14 @@ const STATUS_WORDS = {
 
 const state = {
   worker: null,
-  nextId: 1,
-  pending: new Map(),
+  requests: new WorkerRequests(),
   result: null,
   busy: false,
   defaults: null,
   scenarios: [],
   version: "",
 };
-window.veloframe = state; // read by the browser tests
+/** @type {any} */ (window).veloframe = state; // read by the browser tests
 
 // ---------------------------------------------------------------- worker
 function startWorker() {
@@ -40,16 +47,11 @@ function startWorker() {
 }
 
 function failAll(err) {
-  for (const { reject } of state.pending.values()) reject(err);
-  state.pending.clear();
+  state.requests.failAll(err);
 }
 
 function request(type, payload = {}, transfer = []) {
-  const id = state.nextId++;
-  return new Promise((resolve, reject) => {
-    state.pending.set(id, { resolve, reject, type });
-    state.worker.postMessage({ id, type, ...payload }, transfer);
-  });
+  return state.requests.send(state.worker, type, payload, transfer);
 }
 
 function onWorkerMessage(msg) {
@@ -64,20 +66,16 @@ function onWorkerMessage(msg) {
     showProgress(msg);
     return;
   }
-  const p = state.pending.get(msg.id);
-  if (!p) {
-    if (msg.type === "error") showError(msg.message);
-    return;
-  }
-  state.pending.delete(msg.id);
-  if (msg.type === "error" && msg.fatal) {
+  if (msg.type === "error" && msg.fatal && state.requests.pending.has(msg.id)) {
+    // A trap in wasm: this worker's module may be broken; every request fails, a new one starts.
     state.worker.terminate();
+    state.requests.settle(msg);
     failAll(new Error(msg.message));
     startWorker();
     state.result = null;
+    return;
   }
-  if (msg.type === "error") p.reject(new Error(msg.message));
-  else p.resolve(msg);
+  if (!state.requests.settle(msg) && msg.type === "error") showError(msg.message);
 }
 
 let readyOnce = false;
@@ -143,7 +141,9 @@ function buildSettingsForm(defaults) {
 
 function readSettings() {
   const out = structuredClone(state.defaults ?? {});
-  for (const input of $("settings").querySelectorAll("input, select")) {
+  /** @type {NodeListOf<HTMLInputElement>} */
+  const inputs = $("settings").querySelectorAll("input, select");
+  for (const input of inputs) {
     const path = input.name.split(".");
     let obj = out;
     for (const k of path.slice(0, -1)) obj = obj[k];
@@ -152,7 +152,11 @@ function readSettings() {
     if (kind === "boolean") obj[key] = input.checked;
     else if (kind === "number") obj[key] = input.value === "" ? obj[key] : Number(input.value);
     else if (kind === "json") {
-      try { obj[key] = JSON.parse(input.value); } catch { /* keep the default */ }
+      try {
+        obj[key] = JSON.parse(input.value);
+      } catch {
+        /* keep the default */
+      }
     } else obj[key] = input.value;
   }
   return out;
@@ -169,13 +173,19 @@ function showError(text) {
   el.textContent = text ?? "";
 }
 
-const PHASES = { simulating: "Simulating the demo ride", reading: "Reading the file", estimating: "Estimating the mounting" };
+const PHASES = {
+  simulating: "Simulating the demo ride",
+  reading: "Reading the file",
+  estimating: "Estimating the mounting",
+};
 function showProgress({ phase, done, total }) {
   const bar = $("progress");
   if (total > 0) {
     bar.max = total;
     bar.value = done;
-    setStatus(`${PHASES[phase] ?? phase}: ${Math.round((100 * done) / total)} % of ${total.toLocaleString("en")} samples`);
+    setStatus(
+      `${PHASES[phase] ?? phase}: ${Math.round((100 * done) / total)} % of ${total.toLocaleString("en")} samples`,
+    );
   } else {
     bar.removeAttribute("value");
     setStatus(`${PHASES[phase] ?? phase}…`);
@@ -208,12 +218,18 @@ async function analyse(type, payload, transfer, label) {
     state.dropT0 = null;
     const ms = performance.now() - started;
     state.lastMs = ms;
-    setStatus(`Analysed ${label}: ${result.info.samples.toLocaleString("en")} samples in ${(ms / 1000).toFixed(2)} s. ${STATUS_WORDS[result.estimate.status] ?? result.estimate.status}`);
+    setStatus(
+      `Analysed ${label}: ${result.info.samples.toLocaleString("en")} samples in ${(ms / 1000).toFixed(2)} s. ${STATUS_WORDS[result.estimate.status] ?? result.estimate.status}`,
+    );
     document.body.dataset.state = "ready";
   } catch (e) {
     if (e.cancelled) return;
     showError(`Could not analyse ${label}: ${e.message}`);
-    setStatus(state.result ? `The previous result (${state.result.info.source_name}) is still shown.` : "No result.");
+    setStatus(
+      state.result
+        ? `The previous result (${state.result.info.source_name}) is still shown.`
+        : "No result.",
+    );
     document.body.dataset.state = "error";
   } finally {
     setBusy(false);
@@ -225,27 +241,45 @@ function runDemo() {
   const scenario = $("scenario").value || state.scenarios[0];
   const seed = Math.max(0, Math.floor(Number($("seed").value) || 0));
   const minutes = Math.min(120, Math.max(1, Number($("minutes").value) || DEMO.minutes));
-  return analyse("demo", { scenario, seed, duration_s: minutes * 60 }, [], `the simulated ride “${scenario}” (seed ${seed}, ${minutes} min)`);
+  return analyse(
+    "demo",
+    { scenario, seed, duration_s: minutes * 60 },
+    [],
+    `the simulated ride “${scenario}” (seed ${seed}, ${minutes} min)`,
+  );
 }
 
 async function loadFiles(fileList) {
   const files = [...fileList];
   if (!files.length) return;
   state.dropT0 = performance.now();
-  const loaded = await Promise.all(files.map(async (f) => ({ name: f.name, bytes: await f.arrayBuffer() })));
-  const label = files.length === 1 ? `“${files[0].name}”` : `${files.length} files (${files.map((f) => f.name).join(", ")})`;
-  return analyse("files", { files: loaded }, loaded.map((f) => f.bytes), label);
+  const loaded = await Promise.all(
+    files.map(async (f) => ({ name: f.name, bytes: await f.arrayBuffer() })),
+  );
+  const label =
+    files.length === 1
+      ? `“${files[0].name}”`
+      : `${files.length} files (${files.map((f) => f.name).join(", ")})`;
+  return analyse(
+    "files",
+    { files: loaded },
+    loaded.map((f) => f.bytes),
+    label,
+  );
 }
 
 function cancel(announce = true) {
   state.worker.terminate();
-  const err = new Error("cancelled");
-  err.cancelled = true;
+  const err = Object.assign(new Error("cancelled"), { cancelled: true });
   failAll(err);
   startWorker();
   setBusy(false);
   if (announce) {
-    setStatus(state.result ? `Cancelled. The previous result (${state.result.info.source_name}) is still shown.` : "Cancelled.");
+    setStatus(
+      state.result
+        ? `Cancelled. The previous result (${state.result.info.source_name}) is still shown.`
+        : "Cancelled.",
+    );
     document.body.dataset.state = "cancelled";
   }
   state.result = null; // the new worker holds no ride: exports and zoom need a new analysis
@@ -254,17 +288,35 @@ function cancel(announce = true) {
 
 // ---------------------------------------------------------------- rendering
 const fmt = (v, digits = 2) => (v == null || !Number.isFinite(v) ? "–" : v.toFixed(digits));
-const vec = (v, digits = 2, scale = 1) => (v ? `(${v.map((x) => fmt(x * scale, digits)).join(", ")})` : "–");
+const vec = (v, digits = 2, scale = 1) =>
+  v ? `(${v.map((x) => fmt(x * scale, digits)).join(", ")})` : "–";
 
 function summaryRows(r) {
   const e = r.estimate;
   const rows = [];
-  rows.push(["Ride", `${r.info.source_name} · ${r.info.format} · ${fmtTime(r.info.duration_s)} · ${r.info.samples.toLocaleString("en")} samples`]);
+  rows.push([
+    "Ride",
+    `${r.info.source_name} · ${r.info.format} · ${fmtTime(r.info.duration_s)} · ${r.info.samples.toLocaleString("en")} samples`,
+  ]);
   rows.push(["Mode / method", `${e.mode} · ${e.method}`]);
-  rows.push(["Roll, pitch, yaw", e.roll_pitch_yaw_deg ? `${vec(e.roll_pitch_yaw_deg, 1)} °` : "not known yet"]);
-  if (e.mode === "2d") rows.push(["2D mounting angle", e.mounting_angle_2d_deg != null ? `${fmt(e.mounting_angle_2d_deg, 1)} °` : "not known yet"]);
-  rows.push(["Confidence", e.orientation_uncertainty_deg != null ? `± ${fmt(e.orientation_uncertainty_deg, 1)} ° (orientation uncertainty)` : "–"]);
-  const known = Array.isArray(e.acc_bias_known) ? e.acc_bias_known : [e.acc_bias_known, e.acc_bias_known, e.acc_bias_known];
+  rows.push([
+    "Roll, pitch, yaw",
+    e.roll_pitch_yaw_deg ? `${vec(e.roll_pitch_yaw_deg, 1)} °` : "not known yet",
+  ]);
+  if (e.mode === "2d")
+    rows.push([
+      "2D mounting angle",
+      e.mounting_angle_2d_deg != null ? `${fmt(e.mounting_angle_2d_deg, 1)} °` : "not known yet",
+    ]);
+  rows.push([
+    "Confidence",
+    e.orientation_uncertainty_deg != null
+      ? `± ${fmt(e.orientation_uncertainty_deg, 1)} ° (orientation uncertainty)`
+      : "–",
+  ]);
+  const known = Array.isArray(e.acc_bias_known)
+    ? e.acc_bias_known
+    : [e.acc_bias_known, e.acc_bias_known, e.acc_bias_known];
   rows.push([
     "Accelerometer bias",
     known.every(Boolean)
@@ -274,16 +326,35 @@ function summaryRows(r) {
         : "not known yet",
   ]);
   rows.push(["Gyroscope bias", `${vec(e.gyro_bias_sf_dps, 2)} °/s (sensor x, y, z)`]);
-  rows.push(["Orientation known after", e.time_to_orientation_s != null ? `${fmtTime(e.time_to_orientation_s)} min:s of riding` : "not yet"]);
-  rows.push(["Biases known after", e.time_to_bias_s != null ? `${fmtTime(e.time_to_bias_s)} min:s of riding` : "not yet"]);
+  rows.push([
+    "Orientation known after",
+    e.time_to_orientation_s != null
+      ? `${fmtTime(e.time_to_orientation_s)} min:s of riding`
+      : "not yet",
+  ]);
+  rows.push([
+    "Biases known after",
+    e.time_to_bias_s != null ? `${fmtTime(e.time_to_bias_s)} min:s of riding` : "not yet",
+  ]);
   const ev = e.events ?? {};
   rows.push([
     "Events",
     `braking ${ev.braking_accepted ?? 0} accepted / ${ev.braking_rejected ?? 0} rejected, pedalling windows ${ev.tip_steer_windows ?? 0}, constant speed ${ev.constant_speed_events ?? 0}, standstills ${ev.standstills ?? 0}`,
   ]);
-  rows.push(["Samples used", `${(e.samples_seen ?? 0).toLocaleString("en")} (rejected ${(e.samples_rejected ?? 0).toLocaleString("en")})`]);
+  rows.push([
+    "Samples used",
+    `${(e.samples_seen ?? 0).toLocaleString("en")} (rejected ${(e.samples_rejected ?? 0).toLocaleString("en")})`,
+  ]);
   const warnings = [...(r.info.warnings ?? []), ...(e.warnings ?? [])];
-  if (warnings.length) rows.push(["Warnings", warnings.map((w) => (typeof w === "string" ? w : `${w.message}${w.count > 1 ? ` (×${w.count})` : ""}`)).join("; ")]);
+  if (warnings.length)
+    rows.push([
+      "Warnings",
+      warnings
+        .map((w) =>
+          typeof w === "string" ? w : `${w.message}${w.count > 1 ? ` (×${w.count})` : ""}`,
+        )
+        .join("; "),
+    ]);
   return rows;
 }
 
@@ -293,11 +364,18 @@ function render(r) {
   st.textContent = STATUS_WORDS[e.status] ?? e.status;
   st.className = `status-text ${e.status}`;
   st.dataset.status = e.status;
-  $("reasons").replaceChildren(...(e.reasons ?? []).map((t) => Object.assign(document.createElement("li"), { textContent: t })));
+  $("reasons").replaceChildren(
+    ...(e.reasons ?? []).map((t) =>
+      Object.assign(document.createElement("li"), { textContent: t }),
+    ),
+  );
   const dl = $("facts");
   dl.replaceChildren();
   for (const [k, v] of summaryRows(r)) {
-    dl.append(Object.assign(document.createElement("dt"), { textContent: k }), Object.assign(document.createElement("dd"), { textContent: v }));
+    dl.append(
+      Object.assign(document.createElement("dt"), { textContent: k }),
+      Object.assign(document.createElement("dd"), { textContent: v }),
+    );
   }
   const table = $("matrix");
   table.hidden = !e.rotation_sf_to_bf;
@@ -305,14 +383,16 @@ function render(r) {
     table.tBodies[0].replaceChildren(
       ...e.rotation_sf_to_bf.map((row) => {
         const tr = document.createElement("tr");
-        for (const v of row) tr.append(Object.assign(document.createElement("td"), { textContent: v.toFixed(4) }));
+        for (const v of row)
+          tr.append(Object.assign(document.createElement("td"), { textContent: v.toFixed(4) }));
         return tr;
       }),
     );
   }
   const hb = $("handlebar");
   hb.hidden = e.turns_with_handlebar !== true;
-  hb.textContent = "The sensor turns with the handlebar: the mounting holds for straight-ahead steering; in curves the sensor frame turns relative to the bike.";
+  hb.textContent =
+    "The sensor turns with the handlebar: the mounting holds for straight-ahead steering; in curves the sensor frame turns relative to the bike.";
   renderTruth(r);
   view.set(e.rotation_sf_to_bf ?? null, r.comparison?.truth_rotation_sf_to_bf ?? null);
   plots.show({
@@ -322,7 +402,12 @@ function render(r) {
     history: r.history,
     convergence: r.convergence,
     convergenceLabel: r.comparison ? "to truth °" : "to final °",
-    truth: r.comparison ? { roll_pitch_yaw_deg: r.comparison.truth_roll_pitch_yaw_deg, acc_bias_sf_mps2: r.comparison.truth_acc_bias_sf_mps2 } : null,
+    truth: r.comparison
+      ? {
+          roll_pitch_yaw_deg: r.comparison.truth_roll_pitch_yaw_deg,
+          acc_bias_sf_mps2: r.comparison.truth_acc_bias_sf_mps2,
+        }
+      : null,
   });
   renderEvents(r.events);
   fillWindowPicker(r);
@@ -337,13 +422,27 @@ function renderTruth(r) {
   if (!c) return;
   const rows = [
     ["Truth roll, pitch, yaw", `${vec(c.truth_roll_pitch_yaw_deg, 1)} °`],
-    ["Mounting error", c.mounting_error_deg != null ? `${fmt(c.mounting_error_deg, 2)} ° (geodesic angle between estimate and truth)` : "no estimate yet"],
+    [
+      "Mounting error",
+      c.mounting_error_deg != null
+        ? `${fmt(c.mounting_error_deg, 2)} ° (geodesic angle between estimate and truth)`
+        : "no estimate yet",
+    ],
     ["Truth accelerometer bias", `${vec(c.truth_acc_bias_sf_mps2, 0, 1000 / G_MPS2)} mg`],
-    ["Bias error", c.acc_bias_error_mg != null ? `${fmt(c.acc_bias_error_mg, 1)} mg` : "no estimate yet"],
+    [
+      "Bias error",
+      c.acc_bias_error_mg != null ? `${fmt(c.acc_bias_error_mg, 1)} mg` : "no estimate yet",
+    ],
   ];
-  const h = Object.assign(document.createElement("h3"), { textContent: "Simulated ride: the truth" });
+  const h = Object.assign(document.createElement("h3"), {
+    textContent: "Simulated ride: the truth",
+  });
   const dl = document.createElement("dl");
-  for (const [k, v] of rows) dl.append(Object.assign(document.createElement("dt"), { textContent: k }), Object.assign(document.createElement("dd"), { textContent: v }));
+  for (const [k, v] of rows)
+    dl.append(
+      Object.assign(document.createElement("dt"), { textContent: k }),
+      Object.assign(document.createElement("dd"), { textContent: v }),
+    );
   box.replaceChildren(h, dl);
   box.dataset.mountingErrorDeg = c.mounting_error_deg ?? "";
 }
@@ -353,7 +452,8 @@ function renderEvents(events, all = false) {
   const filter = $("event-filter").value;
   const shown = events.filter((e) => filter === "all" || (filter === "accepted") === e.accepted);
   const limit = all ? shown.length : Math.min(shown.length, EVENT_ROWS_FIRST);
-  $("event-count").textContent = `${limit} of ${shown.length} ${filter === "all" ? "" : `${filter} `}events shown; Enter on a row zooms the plots to it`;
+  $("event-count").textContent =
+    `${limit} of ${shown.length} ${filter === "all" ? "" : `${filter} `}events shown; Enter on a row zooms the plots to it`;
   const more = $("events-more");
   more.hidden = limit >= shown.length;
   more.textContent = `Show all ${shown.length} events`;
@@ -382,8 +482,8 @@ function renderEvents(events, all = false) {
       if (ev.key === "Enter" || ev.key === " ") {
         ev.preventDefault();
         zoomTo();
-      } else if (ev.key === "ArrowDown") tr.nextElementSibling?.focus();
-      else if (ev.key === "ArrowUp") tr.previousElementSibling?.focus();
+      } else if (ev.key === "ArrowDown") /** @type {HTMLElement?} */ (tr.nextElementSibling)?.focus();
+      else if (ev.key === "ArrowUp") /** @type {HTMLElement?} */ (tr.previousElementSibling)?.focus();
     });
     tr.addEventListener("click", zoomTo);
     return tr;
@@ -396,14 +496,23 @@ function fillWindowPicker(r) {
   const windows = r.events.filter((e) => /tip|steer|pedal/i.test(e.kind));
   pick.replaceChildren(
     new Option("start time below", ""),
-    ...windows.slice(0, 500).map((e) => new Option(`${e.kind.replaceAll("_", " ")} ${fmtTime(e.start_s)}${e.accepted ? "" : " (rejected)"}`, String(e.start_s))),
+    ...windows
+      .slice(0, 500)
+      .map(
+        (e) =>
+          new Option(
+            `${e.kind.replaceAll("_", " ")} ${fmtTime(e.start_s)}${e.accepted ? "" : " (rejected)"}`,
+            String(e.start_s),
+          ),
+      ),
   );
   const first = windows.find((e) => e.accepted) ?? windows[0];
   const [t0, t1] = r.range;
   const start = first ? first.start_s : t0 + (t1 - t0) / 3;
   if (first) pick.value = String(first.start_s);
   $("window-start").value = start.toFixed(2);
-  if (first) $("window-length").value = Math.min(20, Math.max(8, first.end_s - first.start_s)).toFixed(1);
+  if (first)
+    $("window-length").value = Math.min(20, Math.max(8, first.end_s - first.start_s)).toFixed(1);
 }
 
 async function showSpectrum() {
@@ -428,14 +537,26 @@ function download(blob, name) {
   setTimeout(() => URL.revokeObjectURL(a.href), 10000);
 }
 
-const baseName = () => (state.result?.info.source_name ?? "ride").replace(/\.[^.]*$/, "").replace(/[^\w.-]+/g, "_");
+const baseName = () =>
+  (state.result?.info.source_name ?? "ride").replace(/\.[^.]*$/, "").replace(/[^\w.-]+/g, "_");
 
 async function exportText(what) {
   try {
     const { text } = await request("export", { what });
-    if (what === "calibration") download(new Blob([text], { type: "application/json" }), `${baseName()}.calibration.json`);
-    else download(new Blob([text], { type: "text/csv" }), `${baseName()}.${what === "ride" ? "ride" : "bike-frame"}.csv`);
-    setStatus({ calibration: "Calibration JSON saved.", csv: "Bike-frame CSV saved.", ride: "Ride CSV (sensor frame) saved." }[what]);
+    if (what === "calibration")
+      download(new Blob([text], { type: "application/json" }), `${baseName()}.calibration.json`);
+    else
+      download(
+        new Blob([text], { type: "text/csv" }),
+        `${baseName()}.${what === "ride" ? "ride" : "bike-frame"}.csv`,
+      );
+    setStatus(
+      {
+        calibration: "Calibration JSON saved.",
+        csv: "Bike-frame CSV saved.",
+        ride: "Ride CSV (sensor frame) saved.",
+      }[what],
+    );
   } catch (e) {
     if (!e.cancelled) showError(`Export failed: ${e.message}`);
   }
@@ -446,15 +567,28 @@ async function exportPng() {
   if (!r) return;
   const summary = {
     source: r.info.source_name,
-    generated: new Date().toISOString().slice(0, 16).replace("T", " ") + " UTC · veloframe " + state.version,
+    generated:
+      new Date().toISOString().slice(0, 16).replace("T", " ") + " UTC · veloframe " + state.version,
     statusText: STATUS_WORDS[r.estimate.status] ?? r.estimate.status,
-    statusColor: { calibrated: "#1c7c2c", orientation_found: "#a45a00", not_calibratable: "#b3261e" }[r.estimate.status],
+    statusColor: {
+      calibrated: "#1c7c2c",
+      orientation_found: "#a45a00",
+      not_calibratable: "#b3261e",
+    }[r.estimate.status],
     reasons: r.estimate.reasons ?? [],
     rows: summaryRows(r).filter(([k]) => k !== "Warnings"),
     matrix: r.estimate.rotation_sf_to_bf,
   };
-  if (r.comparison?.mounting_error_deg != null) summary.rows.push(["Error vs truth", `${fmt(r.comparison.mounting_error_deg, 2)} ° (simulated ride)`]);
-  const blob = await reportBlob(summary, $("axes"), plots.canvases(["bf_acc", "speed", "mounting", "bias"]));
+  if (r.comparison?.mounting_error_deg != null)
+    summary.rows.push([
+      "Error vs truth",
+      `${fmt(r.comparison.mounting_error_deg, 2)} ° (simulated ride)`,
+    ]);
+  const blob = await reportBlob(
+    summary,
+    $("axes"),
+    plots.canvases(["bf_acc", "speed", "mounting", "bias"]),
+  );
   state.lastReportBytes = blob.size;
   download(blob, `${baseName()}.report.png`);
   setStatus("PNG report saved.");
@@ -478,7 +612,7 @@ const plots = new Plots($("plots"), {
 });
 state.plots = plots;
 
-$("file").addEventListener("change", (e) => {
+$("file").addEventListener("change", (/** @type {Event & { target: HTMLInputElement }} */ e) => {
   loadFiles(e.target.files);
   e.target.value = "";
 });
@@ -489,10 +623,11 @@ for (const t of ["dragenter", "dragover"]) {
     drop.classList.add("over");
   });
 }
-for (const t of ["dragleave", "drop"]) document.addEventListener(t, (e) => {
-  e.preventDefault();
-  if (t === "drop" || e.target === document.documentElement) drop.classList.remove("over");
-});
+for (const t of ["dragleave", "drop"])
+  document.addEventListener(t, (e) => {
+    e.preventDefault();
+    if (t === "drop" || e.target === document.documentElement) drop.classList.remove("over");
+  });
 document.addEventListener("drop", (e) => {
   if (e.dataTransfer?.files?.length) loadFiles(e.dataTransfer.files);
 });
@@ -501,9 +636,15 @@ $("demo-form").addEventListener("submit", (e) => {
   runDemo();
 });
 $("cancel").addEventListener("click", () => cancel(true));
-$("event-filter").addEventListener("change", () => state.result && renderEvents(state.result.events));
-$("events-more").addEventListener("click", () => state.result && renderEvents(state.result.events, true));
-$("window-pick").addEventListener("change", (e) => {
+$("event-filter").addEventListener(
+  "change",
+  () => state.result && renderEvents(state.result.events),
+);
+$("events-more").addEventListener(
+  "click",
+  () => state.result && renderEvents(state.result.events, true),
+);
+$("window-pick").addEventListener("change", (/** @type {Event & { target: HTMLSelectElement }} */ e) => {
   if (e.target.value !== "") {
     $("window-start").value = Number(e.target.value).toFixed(2);
     showSpectrum();

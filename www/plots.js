@@ -1,3 +1,4 @@
+// @ts-check
 // Time plots with uPlot: linked cursor (sync key) and a shared x scale (zoom or pan one, all
 // follow). Data arrive already decimated by the wasm core (min/max per pixel bucket); after a zoom
 // the page asks the worker for finer columns of the new range and swaps them in.
@@ -9,13 +10,48 @@ const AXES = ["x", "y", "z"];
 
 /** Descriptions of the time plots: id, title, y label, series labels. */
 export const TIME_PLOTS = [
-  { id: "raw_acc", title: "Accelerometer, sensor frame (raw)", unit: "m/s²", labels: AXES.map((a) => `acc ${a}`) },
-  { id: "raw_gyro", title: "Gyroscope, sensor frame (raw)", unit: "°/s", labels: AXES.map((a) => `gyro ${a}`) },
-  { id: "bf_acc", title: "Accelerometer, bike frame after correction (x forward, y left, z up)", unit: "m/s²", labels: ["forward x", "left y", "up z"] },
-  { id: "speed", title: "Speed and cadence (braking: green accepted, grey rejected)", unit: "km/h · rpm", labels: ["speed km/h", "cadence rpm"] },
-  { id: "altitude", title: "Altitude (from pressure) and slope", unit: "m · %", labels: ["altitude m", "slope %"] },
-  { id: "mounting", title: "Mounting estimate over time", unit: "°", labels: ["roll", "pitch", "yaw"] },
-  { id: "bias", title: "Accelerometer bias estimate over time", unit: "mg", labels: AXES.map((a) => `bias ${a}`) },
+  {
+    id: "raw_acc",
+    title: "Accelerometer, sensor frame (raw)",
+    unit: "m/s²",
+    labels: AXES.map((a) => `acc ${a}`),
+  },
+  {
+    id: "raw_gyro",
+    title: "Gyroscope, sensor frame (raw)",
+    unit: "°/s",
+    labels: AXES.map((a) => `gyro ${a}`),
+  },
+  {
+    id: "bf_acc",
+    title: "Accelerometer, bike frame after correction (x forward, y left, z up)",
+    unit: "m/s²",
+    labels: ["forward x", "left y", "up z"],
+  },
+  {
+    id: "speed",
+    title: "Speed and cadence (braking: green accepted, grey rejected)",
+    unit: "km/h · rpm",
+    labels: ["speed km/h", "cadence rpm"],
+  },
+  {
+    id: "altitude",
+    title: "Altitude (from pressure) and slope",
+    unit: "m · %",
+    labels: ["altitude m", "slope %"],
+  },
+  {
+    id: "mounting",
+    title: "Mounting estimate over time",
+    unit: "°",
+    labels: ["roll", "pitch", "yaw"],
+  },
+  {
+    id: "bias",
+    title: "Accelerometer bias estimate over time",
+    unit: "mg",
+    labels: AXES.map((a) => `bias ${a}`),
+  },
 ];
 
 function widthOf(el) {
@@ -124,7 +160,10 @@ export class Plots {
 
   buildFrames() {
     this.frames = new Map();
-    for (const p of [...TIME_PLOTS, { id: "spectrum", title: "Gyroscope spectrum of a pedalling window (paper Fig. 5b)" }]) {
+    for (const p of [
+      ...TIME_PLOTS,
+      { id: "spectrum", title: "Gyroscope spectrum of a pedalling window (paper Fig. 5b)" },
+    ]) {
       const fig = document.createElement("figure");
       fig.className = "plot";
       fig.id = `plot-${p.id}`;
@@ -153,7 +192,8 @@ export class Plots {
       if (min == null || max == null) return;
       this.syncing = true;
       for (const [other, v] of this.plots) {
-        if (other !== id && other !== "spectrum" && v.scales.x.min !== min) v.setScale("x", { min, max });
+        if (other !== id && other !== "spectrum" && v.scales.x.min !== min)
+          v.setScale("x", { min, max });
       }
       this.syncing = false;
       clearTimeout(this.rangeTimer);
@@ -173,11 +213,20 @@ export class Plots {
       scales: { x: { time: false }, ...scales },
       legend: { live: true },
       series: [{ label: "time", value: (u, v) => fmtTime(v) }, ...series],
-      axes: axes ?? [{ label: "time (min:s)", values: (u, vals) => vals.map(fmtTime) }, { size: 54 }],
+      axes: axes ?? [
+        { label: "time (min:s)", values: (u, vals) => vals.map(fmtTime) },
+        { size: 54 },
+      ],
       hooks: {
         setScale: [this.linkHook(id)],
-        draw: [() => { this.drawn++; }],
-        ready: [(u) => u.over.addEventListener("dblclick", () => setTimeout(() => this.resetZoom(), 0))],
+        draw: [
+          () => {
+            this.drawn++;
+          },
+        ],
+        ready: [
+          (u) => u.over.addEventListener("dblclick", () => setTimeout(() => this.resetZoom(), 0)),
+        ],
       },
       plugins: extraPlugins,
     };
@@ -208,7 +257,10 @@ export class Plots {
     if (ta.length === 0 && tb.length === 0) return null;
     if (ta.length === 0) return [tb, new Array(tb.length).fill(null), toNullable(vb)];
     if (tb.length === 0) return [ta, toNullable(sa), new Array(ta.length).fill(null)];
-    const joined = uPlot.join([[ta, toNullable(sa)], [tb, toNullable(vb)]]);
+    const joined = uPlot.join([
+      [ta, toNullable(sa)],
+      [tb, toNullable(vb)],
+    ]);
     return joined;
   }
 
@@ -227,8 +279,14 @@ export class Plots {
     const data = this.timeData(plots);
     const line = (label, i, extra = {}) => ({ label, stroke: COLORS[i % 3], width: 1, ...extra });
     for (const spec of TIME_PLOTS.slice(0, 3)) {
-      if (data[spec.id]) this.makeTimePlot(spec.id, spec.labels.map((l, i) => line(l, i)), data[spec.id]);
-      else this.noData(spec.id, "Shown once the mounting is found: the correction needs a rotation.");
+      if (data[spec.id])
+        this.makeTimePlot(
+          spec.id,
+          spec.labels.map((l, i) => line(l, i)),
+          data[spec.id],
+        );
+      else
+        this.noData(spec.id, "Shown once the mounting is found: the correction needs a rotation.");
     }
     if (data.speed) {
       const tip = this.frames.get("speed").tip;
@@ -285,13 +343,15 @@ export class Plots {
     const h = history ?? [];
     const t = Float64Array.from(h, (s) => s.time_s);
     const rpy = (k) => h.map((s) => s.roll_pitch_yaw_deg?.[k] ?? null);
-    const bias = (k) => h.map((s) => (s.acc_bias_sf_mps2 ? (s.acc_bias_sf_mps2[k] / G_MPS2) * 1000 : null));
+    const bias = (k) =>
+      h.map((s) => (s.acc_bias_sf_mps2 ? (s.acc_bias_sf_mps2[k] / G_MPS2) * 1000 : null));
     if (!h.length) {
       this.noData("mounting", "No estimator history yet.");
       this.noData("bias", "No estimator history yet.");
       return;
     }
     const series = [];
+    /** @type {(Float64Array | (number | null)[])[]} */
     const mountData = [t];
     for (let k = 0; k < 3; k++) {
       series.push({ label: ["roll", "pitch", "yaw"][k], stroke: COLORS[k], width: 1.5 });
@@ -299,7 +359,12 @@ export class Plots {
     }
     if (truth?.roll_pitch_yaw_deg) {
       for (let k = 0; k < 3; k++) {
-        series.push({ label: `${["roll", "pitch", "yaw"][k]} truth`, stroke: COLORS[k], width: 1, dash: [6, 4] });
+        series.push({
+          label: `${["roll", "pitch", "yaw"][k]} truth`,
+          stroke: COLORS[k],
+          width: 1,
+          dash: [6, 4],
+        });
         mountData.push(new Array(h.length).fill(truth.roll_pitch_yaw_deg[k]));
       }
     }
@@ -308,7 +373,8 @@ export class Plots {
     if (convergence && convergence[0].length) {
       // Geodesic angle to the reference (from wasm), on its own axis: shows the convergence.
       const byTime = new Map();
-      for (let i = 0; i < convergence[0].length; i++) byTime.set(convergence[0][i], convergence[1][i]);
+      for (let i = 0; i < convergence[0].length; i++)
+        byTime.set(convergence[0][i], convergence[1][i]);
       series.push({ label: convergenceLabel, stroke: "#111", width: 2, scale: "err" });
       mountData.push(Array.from(t, (x) => byTime.get(x) ?? null));
       mountScales = { err: { range: (u, min, max) => [0, Math.max(1, Math.min(max ?? 1, 45))] } };
@@ -320,6 +386,7 @@ export class Plots {
     }
     this.makeTimePlot("mounting", series, mountData, [], mountScales, mountAxes);
     const bSeries = [];
+    /** @type {(Float64Array | (number | null)[])[]} */
     const bData = [t];
     for (let k = 0; k < 3; k++) {
       bSeries.push({ label: `bias ${AXES[k]} mg`, stroke: COLORS[k], width: 1.5 });
@@ -345,7 +412,8 @@ export class Plots {
 
   /** The x range shown now (all time plots share it). */
   get range() {
-    for (const [id, u] of this.plots) if (id !== "spectrum") return [u.scales.x.min, u.scales.x.max];
+    for (const [id, u] of this.plots)
+      if (id !== "spectrum") return [u.scales.x.min, u.scales.x.max];
     return this.fullRange;
   }
 
@@ -398,8 +466,19 @@ export class Plots {
           ...AXES.map((a, i) => ({ label: `gyro ${a} °/s`, stroke: COLORS[i], width: 1.5 })),
         ],
         axes: [{ label: "frequency (Hz)" }, { label: "amplitude °/s", size: 54 }],
-        hooks: { draw: [() => { this.drawn++; }] },
-        plugins: [markerPlugin(() => this.cadenceHz, () => "cadence")],
+        hooks: {
+          draw: [
+            () => {
+              this.drawn++;
+            },
+          ],
+        },
+        plugins: [
+          markerPlugin(
+            () => this.cadenceHz,
+            () => "cadence",
+          ),
+        ],
       },
       data,
       frame.holder,
@@ -426,7 +505,12 @@ export class Plots {
       .filter((id) => this.plots.has(id))
       .map((id) => {
         const u = this.plots.get(id);
-        const legend = u.series.slice(1).map((s) => ({ label: s.label, color: typeof s.stroke === "function" ? s.stroke(u, 1) : s.stroke }));
+        const legend = u.series
+          .slice(1)
+          .map((s) => ({
+            label: s.label,
+            color: typeof s.stroke === "function" ? s.stroke(u, 1) : s.stroke,
+          }));
         const frame = this.frames.get(id);
         return [frame.title ?? frame.spec.title, u.ctx.canvas, legend];
       });
@@ -437,4 +521,3 @@ export class Plots {
     return this.plots.size;
   }
 }
-

@@ -1,3 +1,4 @@
+// @ts-check
 // The one-page PNG report a dealer can hand over: the result card, the 3D axes view and the key
 // plots, rendered onto one A4-shaped canvas (1240 × 1754 px, 150 dpi).
 
@@ -125,5 +126,7 @@ export function renderReport(summary, view, plots) {
 /** The report as a PNG Blob. */
 export function reportBlob(summary, view, plots) {
   const c = renderReport(summary, view, plots);
-  return new Promise((ok, fail) => c.toBlob((b) => (b ? ok(b) : fail(new Error("the report could not be drawn"))), "image/png"));
+  return new Promise((ok, fail) =>
+    c.toBlob((b) => (b ? ok(b) : fail(new Error("the report could not be drawn"))), "image/png"),
+  );
 }

@@ -1,3 +1,4 @@
+// @ts-check
 // A small 3D view (canvas 2D, orthographic projection) of the sensor's axes inside the bike frame.
 // Bike frame (ISO 8855): x forward, y left, z up, drawn thick with a wheel outline; the sensor axes
 // are the columns of R (the sensor's unit vectors written in bike coordinates), drawn dashed.
@@ -29,7 +30,9 @@ export class AxesView {
       this.elevation = Math.max(-1.5, Math.min(1.5, drag.el + (e.clientY - drag.y) * 0.01));
       this.draw();
     });
-    const end = () => { drag = null; };
+    const end = () => {
+      drag = null;
+    };
     canvas.addEventListener("pointerup", end);
     canvas.addEventListener("pointercancel", end);
     canvas.addEventListener("keydown", (e) => {
@@ -52,7 +55,12 @@ export class AxesView {
     this.truth = truth;
     const text = rotation
       ? "Sensor axes inside the bike frame. " +
-        ["x", "y", "z"].map((a, j) => `sensor ${a} points along bike (${[0, 1, 2].map((i) => rotation[i][j].toFixed(2)).join(", ")})`).join("; ")
+        ["x", "y", "z"]
+          .map(
+            (a, j) =>
+              `sensor ${a} points along bike (${[0, 1, 2].map((i) => rotation[i][j].toFixed(2)).join(", ")})`,
+          )
+          .join("; ")
       : "Sensor axes not known yet";
     this.canvas.setAttribute("aria-label", text);
     this.draw();
@@ -60,8 +68,10 @@ export class AxesView {
 
   project([x, y, z]) {
     // View direction from azimuth/elevation; screen right = (−sin az, cos az, 0)… orthographic.
-    const ca = Math.cos(this.azimuth), sa = Math.sin(this.azimuth);
-    const ce = Math.cos(this.elevation), se = Math.sin(this.elevation);
+    const ca = Math.cos(this.azimuth),
+      sa = Math.sin(this.azimuth);
+    const ce = Math.cos(this.elevation),
+      se = Math.sin(this.elevation);
     const right = -sa * x + ca * y;
     const depth = ca * ce * x + sa * ce * y + se * z;
     const up = -ca * se * x - sa * se * y + ce * z;
@@ -71,7 +81,8 @@ export class AxesView {
   draw() {
     const c = this.canvas;
     const dpr = window.devicePixelRatio || 1;
-    const w = Math.max(120, c.clientWidth || 300), h = Math.max(120, c.clientHeight || 260);
+    const w = Math.max(120, c.clientWidth || 300),
+      h = Math.max(120, c.clientHeight || 260);
     if (c.width !== Math.round(w * dpr) || c.height !== Math.round(h * dpr)) {
       c.width = Math.round(w * dpr);
       c.height = Math.round(h * dpr);
@@ -82,7 +93,8 @@ export class AxesView {
     ctx.fillStyle = getComputedStyle(c).getPropertyValue("--view-bg") || "#fff";
     ctx.fillRect(0, 0, w, h);
     const scale = Math.min(w, h) * 0.36;
-    const cx = w / 2, cy = h / 2 + 10;
+    const cx = w / 2,
+      cy = h / 2 + 10;
     const to2d = (v) => {
       const [px, py] = this.project(v);
       return [cx + px * scale, cy - py * scale];
@@ -99,10 +111,28 @@ export class AxesView {
       }
       ctx.stroke();
     }
-    const frameLines = [[[-1.05, 0, -0.7], [0, 0, -0.3]], [[0, 0, -0.3], [1.05, 0, -0.7]], [[-0.3, 0, 0.2], [0, 0, -0.3]], [[0.8, 0, 0.3], [1.05, 0, -0.7]]];
+    const frameLines = [
+      [
+        [-1.05, 0, -0.7],
+        [0, 0, -0.3],
+      ],
+      [
+        [0, 0, -0.3],
+        [1.05, 0, -0.7],
+      ],
+      [
+        [-0.3, 0, 0.2],
+        [0, 0, -0.3],
+      ],
+      [
+        [0.8, 0, 0.3],
+        [1.05, 0, -0.7],
+      ],
+    ];
     ctx.beginPath();
     for (const [a, b] of frameLines) {
-      const [ax, ay] = to2d(a), [bx, by] = to2d(b);
+      const [ax, ay] = to2d(a),
+        [bx, by] = to2d(b);
       ctx.moveTo(ax, ay);
       ctx.lineTo(bx, by);
     }
@@ -136,7 +166,8 @@ export class AxesView {
     const col = (r, j) => [r[0][j], r[1][j], r[2][j]].map((v) => v * 0.75);
     if (this.truth) for (let j = 0; j < 3; j++) arrow(col(this.truth, j), "#999", 1, [2, 3], null);
     if (this.rotation) {
-      for (let j = 0; j < 3; j++) arrow(col(this.rotation, j), BIKE[j].color, 2, [7, 4], `s${"xyz"[j]}`);
+      for (let j = 0; j < 3; j++)
+        arrow(col(this.rotation, j), BIKE[j].color, 2, [7, 4], `s${"xyz"[j]}`);
     } else {
       ctx.fillStyle = "#666";
       ctx.font = "13px system-ui, sans-serif";
@@ -144,6 +175,10 @@ export class AxesView {
     }
     ctx.fillStyle = "#666";
     ctx.font = "11px system-ui, sans-serif";
-    ctx.fillText("solid: bike frame · dashed: sensor axes" + (this.truth ? " · grey: truth" : ""), 8, 14);
+    ctx.fillText(
+      "solid: bike frame · dashed: sensor axes" + (this.truth ? " · grey: truth" : ""),
+      8,
+      14,
+    );
   }
 }

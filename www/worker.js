@@ -1,3 +1,4 @@
+// @ts-check
 // The Web Worker that runs the wasm core: reads or simulates a ride, feeds the estimator in
 // chunks (posting progress), and answers the page's requests for decimated plot data, spectra and
 // exports. The page never blocks; cancelling terminates this worker and starts a new one.
@@ -10,7 +11,7 @@
 //   "export"   {what: "calibration"|"csv"|"ride"} calibration JSON, bike-frame CSV, or the ride
 //              as read (sensor frame) as canonical CSV
 // Worker → page: {id, type: "ready"|"progress"|"result"|"plots"|"spectrum"|"export"|"error", ...}
-import init, * as vf from "./pkg/veloframe.js";
+import { init, Session, defaultSettings, scenarioNames, version } from "./pkg/full.js";
 
 const ready = init();
 let session = null;
@@ -46,7 +47,7 @@ function plotData(x0, x1, buckets) {
 function analyse(id, settings, started, timings = {}) {
   const total = session.sampleCount();
   let t = performance.now();
-  session.start(settings ?? vf.defaultSettings());
+  session.start(settings ?? defaultSettings());
   postMessage({ id, type: "progress", phase: "estimating", done: 0, total });
   let done = 0;
   while (done < total) {
@@ -90,7 +91,7 @@ onmessage = async ({ data: msg }) => {
         postMessage({ id: msg.id, type: "progress", phase: "simulating", done: 0, total: 0 });
         session?.free();
         const t = performance.now();
-        session = vf.Session.simulate(msg.scenario, BigInt(msg.seed), msg.duration_s);
+        session = Session.simulate(msg.scenario, BigInt(msg.seed), msg.duration_s);
         analyse(msg.id, msg.settings, started, { simulate_ms: performance.now() - t });
         break;
       }
@@ -99,7 +100,7 @@ onmessage = async ({ data: msg }) => {
         const names = msg.files.map((f) => f.name);
         const bytes = msg.files.map((f) => new Uint8Array(f.bytes));
         const t = performance.now();
-        const next = vf.Session.read(names, bytes);
+        const next = Session.read(names, bytes);
         const read_ms = performance.now() - t;
         session?.free();
         session = next;
@@ -121,8 +122,18 @@ onmessage = async ({ data: msg }) => {
       case "export": {
         if (!session) throw new Error("no ride loaded yet");
         const text =
-          msg.what === "calibration" ? session.calibrationJson() : msg.what === "ride" ? session.rideCsv() : session.bikeFrameCsv();
-        postMessage({ id: msg.id, type: "export", what: msg.what, text, name: session.info().source_name });
+          msg.what === "calibration"
+            ? session.calibrationJson()
+            : msg.what === "ride"
+              ? session.rideCsv()
+              : session.bikeFrameCsv();
+        postMessage({
+          id: msg.id,
+          type: "export",
+          what: msg.what,
+          text,
+          name: session.info().source_name,
+        });
         break;
       }
       default:
@@ -132,11 +143,28 @@ onmessage = async ({ data: msg }) => {
     // A trap inside wasm (a bug, not bad input: bad input comes back as an Error value) may leave
     // the module in a bad state: tell the page to start a fresh worker.
     const fatal = e instanceof WebAssembly.RuntimeError;
-    postMessage({ id: msg.id, type: "error", request: msg.type, message: String(e?.message ?? e), fatal });
+    postMessage({
+      id: msg.id,
+      type: "error",
+      request: msg.type,
+      message: String(e?.message ?? e),
+      fatal,
+    });
   }
 };
 
 ready.then(
-  () => postMessage({ type: "ready", version: vf.version(), scenarios: vf.scenarioNames(), settings: vf.defaultSettings() }),
-  (e) => postMessage({ type: "error", request: "init", message: `the wasm module did not load: ${e?.message ?? e}` }),
+  () =>
+    postMessage({
+      type: "ready",
+      version: version(),
+      scenarios: scenarioNames(),
+      settings: defaultSettings(),
+    }),
+  (e) =>
+    postMessage({
+      type: "error",
+      request: "init",
+      message: `the wasm module did not load: ${e?.message ?? e}`,
+    }),
 );

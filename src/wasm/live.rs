@@ -62,27 +62,10 @@ impl LiveSession {
     /// estimator's default method …).
     #[wasm_bindgen(constructor)]
     pub fn new(settings: JsValue, estimator_settings: JsValue) -> Result<LiveSession, JsError> {
-        let settings: LiveSettings = if settings.is_undefined() || settings.is_null() {
-            LiveSettings::default()
-        } else {
-            serde_wasm_bindgen::from_value(settings)
-                .map_err(|e| js_error("LiveSession: the settings object is not LiveSettings", e))?
-        };
+        let settings: LiveSettings = super::from_js(settings, "LiveSession settings")?;
         let assembler =
             LiveAssembler::new(settings).map_err(|e| js_error("LiveSession settings", e))?;
-        let estimator_settings: Settings =
-            if estimator_settings.is_undefined() || estimator_settings.is_null() {
-                Settings::default()
-            } else {
-                serde_wasm_bindgen::from_value(estimator_settings).map_err(|e| {
-                    js_error(
-                        "LiveSession: the estimator settings object is not Settings",
-                        e,
-                    )
-                })?
-            };
-        let estimator = Estimator::new(estimator_settings)
-            .map_err(|e| js_error("LiveSession estimator settings", e))?;
+        let estimator = super::estimator_from_js(estimator_settings)?;
         Ok(LiveSession {
             assembler,
             estimator,

@@ -15,17 +15,41 @@ try {
   for (let i = 0; i < runs; i++) {
     const page = await openPage(env.browser, `${env.url}?demo=0`);
     await page.waitForFunction(() => document.body.dataset.state === "idle");
-    await page.locator("#file").setInputFiles({ name: `bench-${minutes}min.csv`, mimeType: "text/csv", buffer: Buffer.from(ride.csv) });
-    await page.waitForFunction(() => ["ready", "error"].includes(document.body.dataset.state) && window.veloframe.drawnMs != null, null, { timeout: 300_000 });
-    const r = await page.evaluate(() => ({ ms: window.veloframe.drawnMs, timings: window.veloframe.result?.timings, state: document.body.dataset.state, plots: window.veloframe.plots.count, error: document.getElementById("error").textContent }));
+    await page
+      .locator("#file")
+      .setInputFiles({
+        name: `bench-${minutes}min.csv`,
+        mimeType: "text/csv",
+        buffer: Buffer.from(ride.csv),
+      });
+    await page.waitForFunction(
+      () =>
+        ["ready", "error"].includes(document.body.dataset.state) &&
+        window.veloframe.drawnMs != null,
+      null,
+      { timeout: 300_000 },
+    );
+    const r = await page.evaluate(() => ({
+      ms: window.veloframe.drawnMs,
+      timings: window.veloframe.result?.timings,
+      state: document.body.dataset.state,
+      plots: window.veloframe.plots.count,
+      error: document.getElementById("error").textContent,
+    }));
     if (r.state !== "ready") throw new Error(r.error);
     times.push(r.ms);
-    const parts = Object.entries(r.timings ?? {}).map(([k, v]) => `${k.replace(/_ms$/, "")} ${Math.round(v)}`).join(", ");
-    console.log(`run ${i + 1}: ${(r.ms / 1000).toFixed(3)} s from drop to ${r.plots} plots drawn (ms: ${parts})`);
+    const parts = Object.entries(r.timings ?? {})
+      .map(([k, v]) => `${k.replace(/_ms$/, "")} ${Math.round(v)}`)
+      .join(", ");
+    console.log(
+      `run ${i + 1}: ${(r.ms / 1000).toFixed(3)} s from drop to ${r.plots} plots drawn (ms: ${parts})`,
+    );
     await page.context().close();
   }
 } finally {
   await env.close();
 }
 times.sort((a, b) => a - b);
-console.log(`median ${(times[Math.floor(times.length / 2)] / 1000).toFixed(3)} s (best ${(times[0] / 1000).toFixed(3)} s) over ${runs} runs`);
+console.log(
+  `median ${(times[Math.floor(times.length / 2)] / 1000).toFixed(3)} s (best ${(times[0] / 1000).toFixed(3)} s) over ${runs} runs`,
+);

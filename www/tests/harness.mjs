@@ -1,6 +1,6 @@
 // Shared by the browser tests and the benchmark: serves www/ on a free 127.0.0.1 port, drives
 // Debian's headless Chromium with playwright-core, and simulates rides with the wasm core in Node.
-import { readFileSync, mkdirSync } from "node:fs";
+import { mkdirSync } from "node:fs";
 import { dirname, resolve } from "node:path";
 import { fileURLToPath } from "node:url";
 import { chromium } from "playwright-core";
@@ -12,14 +12,25 @@ export const ROOT = resolve(here, "../..");
 export const ARTIFACTS = resolve(ROOT, "artifacts");
 
 export const CHROMIUM = process.env.CHROMIUM ?? "/usr/bin/chromium";
-export const ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking", "--disable-component-update",
-  "--no-first-run", "--disable-quic", "--disable-sync"];
+export const ARGS = [
+  "--headless",
+  "--no-sandbox",
+  "--disable-gpu",
+  "--disable-background-networking",
+  "--disable-component-update",
+  "--no-first-run",
+  "--disable-quic",
+  "--disable-sync",
+];
 
 /** Starts the static server and the browser (extra Chromium flags optional); `close()` stops both. */
 export async function launch(extraArgs = []) {
   const server = await startServer(WWW, 0);
   const url = `http://127.0.0.1:${server.address().port}/`;
-  const browser = await chromium.launch({ executablePath: CHROMIUM, args: [...ARGS, ...extraArgs] });
+  const browser = await chromium.launch({
+    executablePath: CHROMIUM,
+    args: [...ARGS, ...extraArgs],
+  });
   mkdirSync(ARTIFACTS, { recursive: true });
   return {
     url,
@@ -37,22 +48,26 @@ export async function openPage(browser, url, viewport = { width: 1280, height: 9
   const page = await context.newPage();
   page.problems = [];
   page.on("pageerror", (e) => page.problems.push(`pageerror: ${e.message}`));
-  page.on("console", (m) => { if (m.type() === "error") page.problems.push(`console: ${m.text()}`); });
+  page.on("console", (m) => {
+    if (m.type() === "error") page.problems.push(`console: ${m.text()}`);
+  });
   await page.goto(url);
   return page;
 }
 
 /** Waits until the page has finished an analysis (state ready or error). */
 export async function settled(page, timeout = 120_000) {
-  await page.waitForFunction(() => ["ready", "error", "idle"].includes(document.body.dataset.state), null, { timeout });
+  await page.waitForFunction(
+    () => ["ready", "error", "idle"].includes(document.body.dataset.state),
+    null,
+    { timeout },
+  );
   return page.evaluate(() => document.body.dataset.state);
 }
 
-/** The wasm module in Node (the same build the page loads). */
+/** The package in Node (the same build the dashboard loads: `veloframe/full`, wasm read on import). */
 export async function wasm() {
-  const vf = await import("../pkg/veloframe.js");
-  vf.initSync({ module: readFileSync(resolve(WWW, "pkg/veloframe_bg.wasm")) });
-  return vf;
+  return import("../pkg/full-node.js");
 }
 
 /** A simulated ride as canonical CSV text plus its truth. */
