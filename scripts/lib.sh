@@ -106,13 +106,16 @@ build_package() {
     local out="$ROOT/target/npm/package" features name
     rm -rf "$out"
     mkdir -p "$out"
+    # The estimator entry is built for size (profile `wasm`, opt-level "z"), the full one (our
+    # pages, a 1-hour ride in one go) for speed (profile `release`); docs/package.md has both.
     for name in wasm wasm-full; do
+        local profile=wasm
         features=(--no-default-features)
-        [ "$name" = wasm-full ] && features=()
-        say "building the wasm module ($name: ${features[*]})"
-        "${WASM_CARGO[@]}" build -q --lib --profile wasm --target wasm32-unknown-unknown "${features[@]}"
+        [ "$name" = wasm-full ] && features=() && profile=release
+        say "building the wasm module ($name: profile $profile ${features[*]})"
+        "${WASM_CARGO[@]}" build -q --lib --profile "$profile" --target wasm32-unknown-unknown "${features[@]}"
         wasm-bindgen --target web --out-dir "$out/$name" \
-            "$WASM_TARGET_DIR/wasm32-unknown-unknown/wasm/veloframe.wasm"
+            "$WASM_TARGET_DIR/wasm32-unknown-unknown/$profile/veloframe.wasm"
         "$JS_BIN/wasm-opt" -Oz --enable-bulk-memory --enable-nontrapping-float-to-int \
             --enable-sign-ext --enable-mutable-globals --enable-reference-types --enable-multivalue \
             "$out/$name/veloframe_bg.wasm" -o "$out/$name/veloframe_bg.wasm"
@@ -149,15 +152,20 @@ browser_test_deps() {
     fi
 }
 
-# Debian's rustc-web for the MSRV check: its version must be Cargo.toml's rust-version. Sets MSRV.
+# A compiler of exactly Cargo.toml's rust-version for the MSRV check: rustup's toolchain of that
+# version, or Debian's rustc-web when it is that version (on this machine Debian's is 1.96 and
+# rustup has 1.95.0, so rust-version is 1.95). Sets MSRV and MSRV_CARGO (the command).
 msrv_toolchain() {
     MSRV="$(awk -F'"' '/^rust-version = /{print $2; exit}' Cargo.toml)"
-    if [ ! -x /usr/bin/rustc ] || [ ! -x /usr/bin/cargo ]; then
-        say "installing Debian's rustc-web (rustc $MSRV) for the MSRV check (apt, once)"
-        apt_install rustc-web cargo-web
+    local toolchain="$MSRV"; [[ "$MSRV" == *.*.* ]] || toolchain="$MSRV.0"
+    if command -v rustup >/dev/null && rustup toolchain list | grep -q "^$toolchain-" &&
+        rustup run "$toolchain" rustc --version | grep -q "^rustc $toolchain"; then
+        MSRV_CARGO=(rustup run "$toolchain" cargo)
+    elif [ -x /usr/bin/rustc ] && /usr/bin/rustc --version | grep -q "^rustc $MSRV"; then
+        MSRV_CARGO=(env RUSTC=/usr/bin/rustc RUSTDOC=/usr/bin/rustdoc /usr/bin/cargo)
+    else
+        die "no rustc $MSRV (Cargo.toml rust-version) here: install it (rustup toolchain install $MSRV) or make rust-version true to a compiler this machine has"
     fi
-    /usr/bin/rustc --version | grep -q "^rustc $MSRV" ||
-        die "/usr/bin/rustc is $(/usr/bin/rustc --version), not Cargo.toml's rust-version $MSRV"
     export MSRV
 }
 

@@ -24,4 +24,6 @@ cli.rotation_sf_to_bf.forEach((row, i) =>
   }),
 );
 if (!(worst <= tolerance)) fail(`rotation differs by ${worst}, more than ${tolerance}`);
-console.log(`same rotation: largest difference ${worst} (tolerance ${tolerance}), status ${cli.status}`);
+console.log(
+  `same rotation: largest difference ${worst} (tolerance ${tolerance}), status ${cli.status}`,
+);

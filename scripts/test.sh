@@ -10,9 +10,9 @@ stage_fmt() {
     js_tools
     say "cargo fmt --check"
     cargo fmt --all -- --check
-    say "prettier --check (www, www/tests, examples/embed, npm)"
+    say "prettier --check (www, www/tests, examples/embed, npm, scripts)"
     "$JS_BIN/prettier" --check "www/*.js" "www/tests/**/*.mjs" "examples/embed/*.{html,js,mjs,ts,json}" \
-        "npm/*.{js,ts,json}"
+        "npm/*.{js,ts,json}" "scripts/*.mjs"
 }
 
 stage_clippy() {
@@ -30,8 +30,7 @@ stage_doc() {
 stage_msrv() {
     msrv_toolchain
     say "cargo check --all-targets with rustc $MSRV (Cargo.toml rust-version)"
-    env RUSTC=/usr/bin/rustc RUSTDOC=/usr/bin/rustdoc CARGO_TARGET_DIR="$ROOT/target/msrv" \
-        /usr/bin/cargo check -q --all-targets
+    CARGO_TARGET_DIR="$ROOT/target/msrv" "${MSRV_CARGO[@]}" check -q --all-targets
 }
 
 stage_native() {
@@ -61,6 +60,7 @@ stage_browser() {
     build_wasm
     say "tsc --checkJs: the dashboard's JS against the package's generated .d.ts"
     "$JS_BIN/tsc" --noEmit -p www/tsconfig.json
+    "$JS_BIN/tsc" --noEmit -p www/tsconfig.worker.json
     say "browser tests in headless Chromium (node --test, www/tests)"
     (cd www/tests && node --test --test-concurrency=1)
 }

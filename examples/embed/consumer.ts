@@ -20,6 +20,7 @@ export async function check(file: File): Promise<string> {
   const bike: Columns = applyCalibration(estimator.calibration(ride.source_name), ride.columns);
   estimator.reset();
   estimator.free();
+  new Estimator().free(); // settings are optional
   return `${estimate.status}, mean bike-frame z ${bike.acc_z_mps2.reduce((a, b) => a + b, 0) / seen}`;
 }
 

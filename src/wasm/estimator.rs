@@ -17,12 +17,11 @@ pub struct StreamingEstimator {
 
 #[wasm_bindgen(js_class = Estimator)]
 impl StreamingEstimator {
-    /// An estimator with these settings (`undefined`: the defaults; missing fields: defaults).
+    /// An estimator with these settings (`Settings`; `undefined`: the defaults; missing fields:
+    /// defaults). Typed `any` in TypeScript: an `unchecked_param_type` would make it required.
     /// An unknown or out-of-range setting is an `Error` naming it.
     #[wasm_bindgen(constructor)]
-    pub fn new(
-        #[wasm_bindgen(unchecked_param_type = "Settings")] settings: Option<JsValue>,
-    ) -> Result<StreamingEstimator, JsError> {
+    pub fn new(settings: Option<JsValue>) -> Result<StreamingEstimator, JsError> {
         Ok(StreamingEstimator {
             estimator: estimator_from_js(settings.unwrap_or(JsValue::UNDEFINED))?,
         })
