@@ -11,13 +11,12 @@
  * @returns {Promise<Uint8Array>}
  */
 async function bytesOf(file) {
-  if ("bytes" in file) {
-    const b = file.bytes;
-    return ArrayBuffer.isView(b)
-      ? new Uint8Array(b.buffer, b.byteOffset, b.byteLength)
-      : new Uint8Array(b);
-  }
-  return new Uint8Array(await file.arrayBuffer());
+  // A Blob first: newer browsers give Blob a `bytes()` method, so `"bytes" in file` is no test.
+  if (file instanceof Blob) return new Uint8Array(await file.arrayBuffer());
+  const b = file.bytes;
+  return ArrayBuffer.isView(b)
+    ? new Uint8Array(b.buffer, b.byteOffset, b.byteLength)
+    : new Uint8Array(b);
 }
 
 /**
@@ -29,7 +28,7 @@ async function bytesOf(file) {
 export function makeReadRide(readRideBytes) {
   return async (files) => {
     const list =
-      files instanceof Blob || "bytes" in files
+      files instanceof Blob || ("bytes" in files && !(Symbol.iterator in files))
         ? [/** @type {RideFile} */ (files)]
         : Array.from(/** @type {Iterable<RideFile>} */ (files));
     const names = list.map((f, i) => f.name ?? `file ${i + 1}`);

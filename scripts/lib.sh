@@ -172,7 +172,8 @@ msrv_toolchain() {
 # The npm package as a user gets it (run after scripts/package.sh): installed from the tarball into
 # an empty folder, examples/embed/estimate.mjs estimates a simulated ride in Node and must give the
 # rotation `veloframe estimate --json` gives (to 1e-9); `tsc --noEmit` type-checks
-# examples/embed/consumer.ts against the shipped .d.ts; Vite builds examples/embed/index.html.
+# examples/embed/consumer.ts against the shipped .d.ts; Vite builds examples/embed/index.html, and
+# that page, in headless Chromium, shows the CLI's status and angles for the dropped ride.
 package_consumer_test() {
     js_tools
     local dir="$ROOT/target/npm/consumer" tgz
@@ -195,4 +196,8 @@ package_consumer_test() {
     say "Vite builds examples/embed/index.html from the installed package"
     "$JS_BIN/vite" build "$dir" --outDir "$dir/dist" --logLevel warn
     ls "$dir"/dist/assets/*.wasm >/dev/null 2>&1 || die "the Vite build has no wasm asset"
+    say "Chromium: the built page estimates a dropped ride file like the CLI"
+    chromium_present
+    browser_test_deps
+    node www/tests/embed-page.mjs "$dir/dist" "$dir/ride.csv" "$dir/cli.json"
 }
