@@ -4,7 +4,8 @@
 //! through JSON (`serde_json` here, `JSON.parse`/`JSON.stringify` in JS), so new fields of a Rust
 //! struct appear in JS without a change here and an estimate is the very object
 //! `veloframe estimate --json` prints. (`serde-wasm-bindgen` did this before; serde_json, which
-//! the calibration file needs anyway, made the estimator module 8 kB gzipped smaller.) Errors are returned as JS `Error` objects (`?` through `JsError: From<E: Error>`), never
+//! the calibration file needs anyway, made the estimator module 3 kB gzipped smaller:
+//! docs/package.md.) Errors are returned as JS `Error` objects (`?` through `JsError: From<E: Error>`), never
 //! as panics. The work is done in [`crate::read`], [`crate::estimate`], [`crate::analysis`],
 //! [`crate::columns`] and (cargo feature `sim`) `crate::sim`.
 //!
