@@ -482,8 +482,10 @@ function renderEvents(events, all = false) {
       if (ev.key === "Enter" || ev.key === " ") {
         ev.preventDefault();
         zoomTo();
-      } else if (ev.key === "ArrowDown") /** @type {HTMLElement?} */ (tr.nextElementSibling)?.focus();
-      else if (ev.key === "ArrowUp") /** @type {HTMLElement?} */ (tr.previousElementSibling)?.focus();
+      } else if (ev.key === "ArrowDown")
+        /** @type {HTMLElement?} */ (tr.nextElementSibling)?.focus();
+      else if (ev.key === "ArrowUp")
+        /** @type {HTMLElement?} */ (tr.previousElementSibling)?.focus();
     });
     tr.addEventListener("click", zoomTo);
     return tr;
@@ -644,12 +646,15 @@ $("events-more").addEventListener(
   "click",
   () => state.result && renderEvents(state.result.events, true),
 );
-$("window-pick").addEventListener("change", (/** @type {Event & { target: HTMLSelectElement }} */ e) => {
-  if (e.target.value !== "") {
-    $("window-start").value = Number(e.target.value).toFixed(2);
-    showSpectrum();
-  }
-});
+$("window-pick").addEventListener(
+  "change",
+  (/** @type {Event & { target: HTMLSelectElement }} */ e) => {
+    if (e.target.value !== "") {
+      $("window-start").value = Number(e.target.value).toFixed(2);
+      showSpectrum();
+    }
+  },
+);
 $("spectrum-form").addEventListener("submit", (e) => {
   e.preventDefault();
   if (state.result) showSpectrum();

@@ -505,12 +505,10 @@ export class Plots {
       .filter((id) => this.plots.has(id))
       .map((id) => {
         const u = this.plots.get(id);
-        const legend = u.series
-          .slice(1)
-          .map((s) => ({
-            label: s.label,
-            color: typeof s.stroke === "function" ? s.stroke(u, 1) : s.stroke,
-          }));
+        const legend = u.series.slice(1).map((s) => ({
+          label: s.label,
+          color: typeof s.stroke === "function" ? s.stroke(u, 1) : s.stroke,
+        }));
         const frame = this.frames.get(id);
         return [frame.title ?? frame.spec.title, u.ctx.canvas, legend];
       });

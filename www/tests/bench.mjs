@@ -15,13 +15,11 @@ try {
   for (let i = 0; i < runs; i++) {
     const page = await openPage(env.browser, `${env.url}?demo=0`);
     await page.waitForFunction(() => document.body.dataset.state === "idle");
-    await page
-      .locator("#file")
-      .setInputFiles({
-        name: `bench-${minutes}min.csv`,
-        mimeType: "text/csv",
-        buffer: Buffer.from(ride.csv),
-      });
+    await page.locator("#file").setInputFiles({
+      name: `bench-${minutes}min.csv`,
+      mimeType: "text/csv",
+      buffer: Buffer.from(ride.csv),
+    });
     await page.waitForFunction(
       () =>
         ["ready", "error"].includes(document.body.dataset.state) &&

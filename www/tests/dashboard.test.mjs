@@ -58,13 +58,11 @@ test("an uploaded simulated ride gives the truth's mounting within tolerance", a
   const ride = await simulatedCsv("commute_hills", 11, 600);
   const page = await openPage(env.browser, `${env.url}?demo=0`);
   assert.equal(await settled(page), "idle");
-  await page
-    .locator("#file")
-    .setInputFiles({
-      name: "commute-seed11.csv",
-      mimeType: "text/csv",
-      buffer: Buffer.from(ride.csv),
-    });
+  await page.locator("#file").setInputFiles({
+    name: "commute-seed11.csv",
+    mimeType: "text/csv",
+    buffer: Buffer.from(ride.csv),
+  });
   await page.waitForFunction(
     () => document.body.dataset.state !== "idle" && document.body.dataset.state !== "busy",
     null,
@@ -116,13 +114,11 @@ test("an uploaded simulated ride gives the truth's mounting within tolerance", a
 test("a malformed file shows a clear error and the page still works afterwards", async () => {
   const page = await openPage(env.browser, `${env.url}?demo=0`);
   await settled(page);
-  await page
-    .locator("#file")
-    .setInputFiles({
-      name: "broken.csv",
-      mimeType: "text/csv",
-      buffer: Buffer.from("time_s,acc_x_mps2\n0.0,abc\n\u0000\u0001garbage\n"),
-    });
+  await page.locator("#file").setInputFiles({
+    name: "broken.csv",
+    mimeType: "text/csv",
+    buffer: Buffer.from("time_s,acc_x_mps2\n0.0,abc\n\u0000\u0001garbage\n"),
+  });
   await page.waitForFunction(() => document.body.dataset.state === "error", null, {
     timeout: 60_000,
   });
