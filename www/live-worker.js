@@ -16,12 +16,12 @@
 //                {type: "calibration", id, text} | {type: "calibration", id, error}
 //                {type: "replay-file", id, records, circumference_m, duration_s} | {…, error}
 //                {type: "error", message}
-import init, * as vf from "./pkg/veloframe.js";
+import * as vf from "./pkg/full.js";
 import { replayRecords } from "./replay.js";
 
 const COLUMN_NAMES = ["acc_x_mps2", "acc_y_mps2", "acc_z_mps2", "gyro_x_dps", "gyro_y_dps", "gyro_z_dps", "speed_mps", "cadence_rpm", "pressure_pa"];
 
-const ready = init();
+const ready = vf.init();
 let session = null;
 let pushErrors = 0;
 let lastErrors = [];
