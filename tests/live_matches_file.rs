@@ -100,7 +100,7 @@ fn sensor_notifications(samples: &[Sample], link: Link) -> Vec<Notification> {
             crank: Some(((crank_revolutions % 65536) as u16, ticks(crank_event))),
         });
         let latency_s = 2.0 * link.jitter_s * rng.uniform();
-        if link.drop_every == 0 || sent % link.drop_every != 0 {
+        if link.drop_every == 0 || !sent.is_multiple_of(link.drop_every) {
             out.push((t + 0.0005 + latency_s, SourceKind::CyclingSpeedCadence, csc));
         }
         if let Some(p) = pressure {
