@@ -11,7 +11,17 @@ import { G_MPS2 } from "./common.js";
  */
 
 /** Statuses in the order a sort by status puts them (best first). */
-const STATUS_ORDER = ["calibrated", "orientation_found", "uncalibrated", "not_calibratable", "error", "cancelled", "estimating", "reading", "queued"];
+const STATUS_ORDER = [
+  "calibrated",
+  "orientation_found",
+  "uncalibrated",
+  "not_calibratable",
+  "error",
+  "cancelled",
+  "estimating",
+  "reading",
+  "queued",
+];
 
 /** The status word of a row: the estimator's status once done, else where the row is. */
 export function rowStatus(row) {
@@ -21,7 +31,8 @@ export function rowStatus(row) {
 /** The orientation bound of an estimate: the 95 % bound when the estimator gives one, else 1σ. */
 export function orientationBound(e) {
   if (e?.orientation_bound_95_deg != null) return { deg: e.orientation_bound_95_deg, kind: "95 %" };
-  if (e?.orientation_uncertainty_deg != null) return { deg: e.orientation_uncertainty_deg, kind: "1σ" };
+  if (e?.orientation_uncertainty_deg != null)
+    return { deg: e.orientation_uncertainty_deg, kind: "1σ" };
   return { deg: null, kind: "" };
 }
 
@@ -31,6 +42,16 @@ export function allWarnings(row) {
 }
 
 const axis = (v, k, scale = 1) => (Array.isArray(v) && v[k] != null ? v[k] * scale : null);
+
+/** Which accelerometer-bias axes the estimate knows (`acc_bias_known`: one flag or one per axis). */
+function accBiasKnown(e, k) {
+  const known = e?.acc_bias_known;
+  return Array.isArray(known) ? known[k] === true : known === true;
+}
+
+/** One axis of the accelerometer bias, m/s² × scale, or null while the estimator does not know it. */
+const accBias = (e, k, scale = 1) =>
+  accBiasKnown(e, k) ? axis(e?.acc_bias_sf_mps2, k, scale) : null;
 const MG_PER_MPS2 = 1000 / G_MPS2;
 
 /**
@@ -40,20 +61,57 @@ const MG_PER_MPS2 = 1000 / G_MPS2;
 export const COLUMNS = [
   { key: "ride", label: "ride", value: (r) => r.ride.name },
   { key: "status", label: "status", value: rowStatus },
-  { key: "roll_deg", label: "roll °", value: (r) => axis(r.estimate?.roll_pitch_yaw_deg, 0), digits: 1 },
-  { key: "pitch_deg", label: "pitch °", value: (r) => axis(r.estimate?.roll_pitch_yaw_deg, 1), digits: 1 },
-  { key: "yaw_deg", label: "yaw °", value: (r) => axis(r.estimate?.roll_pitch_yaw_deg, 2), digits: 1 },
+  {
+    key: "roll_deg",
+    label: "roll °",
+    value: (r) => axis(r.estimate?.roll_pitch_yaw_deg, 0),
+    digits: 1,
+  },
+  {
+    key: "pitch_deg",
+    label: "pitch °",
+    value: (r) => axis(r.estimate?.roll_pitch_yaw_deg, 1),
+    digits: 1,
+  },
+  {
+    key: "yaw_deg",
+    label: "yaw °",
+    value: (r) => axis(r.estimate?.roll_pitch_yaw_deg, 2),
+    digits: 1,
+  },
   {
     key: "bound_deg",
     label: "bound °",
     value: (r) => orientationBound(r.estimate).deg,
     digits: 2,
-    title: "orientation error bound: 95 % (orientation_bound_95_deg) when given, else about 1σ (orientation_uncertainty_deg)",
+    title:
+      "orientation error bound: 95 % (orientation_bound_95_deg) when given, else about 1σ (orientation_uncertainty_deg)",
   },
-  ...["x", "y", "z"].map((a, k) => ({ key: `acc_bias_${a}_mg`, label: `acc bias ${a} mg`, value: (r) => axis(r.estimate?.acc_bias_sf_mps2, k, MG_PER_MPS2), digits: 0 })),
-  ...["x", "y", "z"].map((a, k) => ({ key: `gyro_bias_${a}_dps`, label: `gyro bias ${a} °/s`, value: (r) => axis(r.estimate?.gyro_bias_sf_dps, k), digits: 2 })),
-  { key: "warnings", label: "warnings", value: (r) => (r.state === "done" ? allWarnings(r).length : null), digits: 0 },
-  { key: "note", label: "reasons / error", value: (r) => r.error ?? (r.estimate?.reasons ?? []).join("; ") },
+  ...["x", "y", "z"].map((a, k) => ({
+    key: `acc_bias_${a}_mg`,
+    label: `acc ${a} mg`,
+    title: `accelerometer bias along the sensor's ${a} axis, mg (– while not known)`,
+    value: (r) => accBias(r.estimate, k, MG_PER_MPS2),
+    digits: 0,
+  })),
+  ...["x", "y", "z"].map((a, k) => ({
+    key: `gyro_bias_${a}_dps`,
+    label: `gyro ${a} °/s`,
+    title: `gyroscope bias about the sensor's ${a} axis, °/s`,
+    value: (r) => axis(r.estimate?.gyro_bias_sf_dps, k),
+    digits: 2,
+  })),
+  {
+    key: "warnings",
+    label: "warnings",
+    value: (r) => (r.state === "done" ? allWarnings(r).length : null),
+    digits: 0,
+  },
+  {
+    key: "note",
+    label: "reasons / error",
+    value: (r) => r.error ?? (r.estimate?.reasons ?? []).join("; "),
+  },
 ];
 
 /** Compares two rows by a column; numbers numerically, unknown values last in either direction. */
@@ -69,27 +127,35 @@ export function compareRows(a, b, key, direction) {
   const missA = va == null || va === "";
   const missB = vb == null || vb === "";
   if (missA || missB) return missA === missB ? a.index - b.index : missA ? 1 : -1;
-  const c = typeof va === "number" && typeof vb === "number" ? va - vb : String(va).localeCompare(String(vb), "en", { numeric: true });
+  const c =
+    typeof va === "number" && typeof vb === "number"
+      ? va - vb
+      : String(va).localeCompare(String(vb), "en", { numeric: true });
   return c === 0 ? a.index - b.index : direction * c;
 }
 
+/** @param {string} name @param {(r: Row) => any} value */
+const csv = (name, value) => ({ name, value });
+
 /** The CSV export's columns: units in the names, the estimate's own units (m/s², °/s). */
 const CSV_COLUMNS = [
-  ["file", (r) => r.ride.name],
-  ["status", rowStatus],
-  ["roll_deg", (r) => axis(r.estimate?.roll_pitch_yaw_deg, 0)],
-  ["pitch_deg", (r) => axis(r.estimate?.roll_pitch_yaw_deg, 1)],
-  ["yaw_deg", (r) => axis(r.estimate?.roll_pitch_yaw_deg, 2)],
-  ["orientation_bound_95_deg", (r) => r.estimate?.orientation_bound_95_deg],
-  ["orientation_uncertainty_deg", (r) => r.estimate?.orientation_uncertainty_deg],
-  ...["x", "y", "z"].map((a, k) => [`acc_bias_sf_${a}_mps2`, (r) => axis(r.estimate?.acc_bias_sf_mps2, k)]),
-  ...["x", "y", "z"].map((a, k) => [`gyro_bias_sf_${a}_dps`, (r) => axis(r.estimate?.gyro_bias_sf_dps, k)]),
-  ["warnings", (r) => (r.state === "done" ? allWarnings(r).length : null)],
-  ["samples", (r) => r.info?.samples],
-  ["duration_s", (r) => r.info?.duration_s],
-  ["format", (r) => r.info?.format],
-  ["reasons", (r) => (r.estimate?.reasons ?? []).join("; ")],
-  ["error", (r) => r.error],
+  csv("file", (r) => r.ride.name),
+  csv("status", rowStatus),
+  csv("roll_deg", (r) => axis(r.estimate?.roll_pitch_yaw_deg, 0)),
+  csv("pitch_deg", (r) => axis(r.estimate?.roll_pitch_yaw_deg, 1)),
+  csv("yaw_deg", (r) => axis(r.estimate?.roll_pitch_yaw_deg, 2)),
+  csv("orientation_bound_95_deg", (r) => r.estimate?.orientation_bound_95_deg),
+  csv("orientation_uncertainty_deg", (r) => r.estimate?.orientation_uncertainty_deg),
+  ...["x", "y", "z"].map((a, k) => csv(`acc_bias_sf_${a}_mps2`, (r) => accBias(r.estimate, k))),
+  ...["x", "y", "z"].map((a, k) =>
+    csv(`gyro_bias_sf_${a}_dps`, (r) => axis(r.estimate?.gyro_bias_sf_dps, k)),
+  ),
+  csv("warnings", (r) => (r.state === "done" ? allWarnings(r).length : null)),
+  csv("samples", (r) => r.info?.samples),
+  csv("duration_s", (r) => r.info?.duration_s),
+  csv("format", (r) => r.info?.format),
+  csv("reasons", (r) => (r.estimate?.reasons ?? []).join("; ")),
+  csv("error", (r) => r.error),
 ];
 
 const csvCell = (v) => {
@@ -100,8 +166,8 @@ const csvCell = (v) => {
 
 /** The table as CSV, rows in the order given (the table's current order). */
 export function rowsCsv(rows) {
-  const lines = [CSV_COLUMNS.map(([name]) => name).join(",")];
-  for (const r of rows) lines.push(CSV_COLUMNS.map(([, get]) => csvCell(get(r))).join(","));
+  const lines = [CSV_COLUMNS.map((c) => c.name).join(",")];
+  for (const r of rows) lines.push(CSV_COLUMNS.map((c) => csvCell(c.value(r))).join(","));
   return `${lines.join("\n")}\n`;
 }
 
@@ -112,7 +178,8 @@ export function rowsCsv(rows) {
  */
 export function rowJson(r) {
   const files = r.ride.files.map((f) => f.path);
-  if (r.state !== "done") return { file: r.ride.name, files, error: { message: r.error ?? r.state } };
+  if (r.state !== "done")
+    return { file: r.ride.name, files, error: { message: r.error ?? r.state } };
   const { source_name, format, samples, duration_s } = r.info;
   return {
     file: r.ride.name,

@@ -5,6 +5,8 @@ import { Plots } from "./plots.js";
 import { AxesView } from "./view3d.js";
 import { reportBlob } from "./report.js";
 import { G_MPS2, fmtTime } from "./common.js";
+import { groupRides, filesFromInput, filesFromDrop } from "./rides.js";
+import { Batch } from "./batch.js";
 
 const $ = (id) => document.getElementById(id);
 const EXPORTS = ["export-json", "export-csv", "export-png", "export-ride"];
@@ -170,12 +172,13 @@ function showError(text) {
 }
 
 const PHASES = { simulating: "Simulating the demo ride", reading: "Reading the file", estimating: "Estimating the mounting" };
-function showProgress({ phase, done, total }) {
+function showProgress({ phase, done, total, unit }) {
   const bar = $("progress");
   if (total > 0) {
     bar.max = total;
     bar.value = done;
-    setStatus(`${PHASES[phase] ?? phase}: ${Math.round((100 * done) / total)} % of ${total.toLocaleString("en")} samples`);
+    const of = unit === "bytes" ? `${(total / 1e6).toFixed(1)} MB` : `${total.toLocaleString("en")} samples`;
+    setStatus(`${PHASES[phase] ?? phase}: ${Math.round((100 * done) / total)} % of ${of}`);
   } else {
     bar.removeAttribute("value");
     setStatus(`${PHASES[phase] ?? phase}…`);
@@ -197,14 +200,20 @@ async function analyse(type, payload, transfer, label) {
   setBusy(true);
   const started = performance.now();
   try {
-    const result = await request(type, { ...payload, settings: readSettings() }, transfer);
+    // The result card first (plots: false), then the plot columns, so the card shows sooner.
+    const result = await request(type, { ...payload, settings: readSettings(), plots: false }, transfer);
     state.result = result;
+    const t0 = state.dropT0 ?? started;
+    renderCard(result);
+    await nextFrames();
+    // Time from the drop (or button) to the result card on screen.
+    state.resultMs = performance.now() - t0;
     const renderStart = performance.now();
-    await render(result);
+    await renderData(result);
     result.timings.render_ms = performance.now() - renderStart;
     // Time from the drop (or button) to every plot drawn on screen: after the next two frames.
-    await new Promise((ok) => requestAnimationFrame(() => requestAnimationFrame(ok)));
-    state.drawnMs = performance.now() - (state.dropT0 ?? started);
+    await nextFrames();
+    state.drawnMs = performance.now() - t0;
     state.dropT0 = null;
     const ms = performance.now() - started;
     state.lastMs = ms;
@@ -228,14 +237,33 @@ function runDemo() {
   return analyse("demo", { scenario, seed, duration_s: minutes * 60 }, [], `the simulated ride “${scenario}” (seed ${seed}, ${minutes} min)`);
 }
 
-async function loadFiles(fileList) {
-  const files = [...fileList];
-  if (!files.length) return;
-  state.dropT0 = performance.now();
-  const loaded = await Promise.all(files.map(async (f) => ({ name: f.name, bytes: await f.arrayBuffer() })));
-  const label = files.length === 1 ? `“${files[0].name}”` : `${files.length} files (${files.map((f) => f.name).join(", ")})`;
-  return analyse("files", { files: loaded }, loaded.map((f) => f.bytes), label);
+// ---------------------------------------------------------------- files and folders
+/** Dropped or chosen files: one ride opens its full view, several fill the batch table. */
+function loadDropped(rideFiles, t0 = performance.now()) {
+  const rides = groupRides(rideFiles);
+  if (rides.length === 1) return openRide(rides[0], t0);
+  if (rides.length > 1) return batch.run(rides, t0);
 }
+
+/** One ride's full view; the worker reads the File objects itself (progress in bytes). */
+function openRide(ride, t0 = performance.now()) {
+  state.dropT0 = t0;
+  const files = ride.files.map((f) => ({ name: f.path, bytes: f.file }));
+  const names = ride.files.map((f) => f.path);
+  const label = names.length === 1 ? `“${names[0]}”` : `${names.length} files (${names.join(", ")})`;
+  return analyse("files", { files }, [], label);
+}
+
+const batch = new Batch({
+  section: $("batch"),
+  settings: () => readSettings(),
+  download: (blob, name) => download(blob, name),
+  onOpen: (ride) => {
+    $("result").scrollIntoView({ block: "start" });
+    openRide(ride);
+  },
+});
+state.batch = batch;
 
 function cancel(announce = true) {
   state.worker.terminate();
@@ -287,7 +315,11 @@ function summaryRows(r) {
   return rows;
 }
 
-function render(r) {
+/** After the next two animation frames: what was rendered is on screen. */
+const nextFrames = () => new Promise((ok) => requestAnimationFrame(() => requestAnimationFrame(ok)));
+
+/** The result card, the truth and the 3D view: everything the estimate alone gives. */
+function renderCard(r) {
   const e = r.estimate;
   const st = $("status-text");
   st.textContent = STATUS_WORDS[e.status] ?? e.status;
@@ -315,6 +347,15 @@ function render(r) {
   hb.textContent = "The sensor turns with the handlebar: the mounting holds for straight-ahead steering; in curves the sensor frame turns relative to the bike.";
   renderTruth(r);
   view.set(e.rotation_sf_to_bf ?? null, r.comparison?.truth_rotation_sf_to_bf ?? null);
+}
+
+/** The plots (their columns, events and history fetched from the worker now), the event table
+ * and the spectrum. */
+async function renderData(r) {
+  const t = performance.now();
+  const msg = await request("plots", { x0: r.range[0], x1: r.range[1], buckets: PLOT_BUCKETS, details: true });
+  Object.assign(r, { plots: msg.plots, events: msg.events, history: msg.history, convergence: msg.convergence });
+  r.timings.plots_ms = performance.now() - t;
   plots.show({
     plots: r.plots,
     range: r.range,
@@ -347,6 +388,9 @@ function renderTruth(r) {
   box.replaceChildren(h, dl);
   box.dataset.mountingErrorDeg = c.mounting_error_deg ?? "";
 }
+
+/** Buckets of the first plot columns (the worker's min/max decimation). */
+const PLOT_BUCKETS = 1400;
 
 const EVENT_ROWS_FIRST = 150;
 function renderEvents(events, all = false) {
@@ -478,10 +522,12 @@ const plots = new Plots($("plots"), {
 });
 state.plots = plots;
 
-$("file").addEventListener("change", (e) => {
-  loadFiles(e.target.files);
-  e.target.value = "";
-});
+for (const id of ["file", "folder"]) {
+  $(id).addEventListener("change", (e) => {
+    loadDropped(filesFromInput(e.target.files));
+    e.target.value = "";
+  });
+}
 const drop = $("drop");
 for (const t of ["dragenter", "dragover"]) {
   document.addEventListener(t, (e) => {
@@ -494,7 +540,8 @@ for (const t of ["dragleave", "drop"]) document.addEventListener(t, (e) => {
   if (t === "drop" || e.target === document.documentElement) drop.classList.remove("over");
 });
 document.addEventListener("drop", (e) => {
-  if (e.dataTransfer?.files?.length) loadFiles(e.dataTransfer.files);
+  const t0 = performance.now();
+  if (e.dataTransfer?.files?.length) filesFromDrop(e.dataTransfer).then((files) => loadDropped(files, t0));
 });
 $("demo-form").addEventListener("submit", (e) => {
   e.preventDefault();

@@ -17,12 +17,33 @@
 /** Base names (lowercase, without extension) of the files a phone export is made of. */
 export const EXPORT_PARTS = new Set([
   // phyphox
-  "accelerometer", "gyroscope", "linear accelerometer", "linear acceleration", "pressure",
-  "location", "magnetometer", "light", "proximity", "device", "time",
+  "accelerometer",
+  "gyroscope",
+  "linear accelerometer",
+  "linear acceleration",
+  "pressure",
+  "location",
+  "magnetometer",
+  "light",
+  "proximity",
+  "device",
+  "time",
   // Sensor Logger
-  "accelerometeruncalibrated", "gyroscopeuncalibrated", "gravity", "totalacceleration",
-  "barometer", "metadata", "orientation", "magnetometeruncalibrated", "compass", "annotation",
-  "battery", "brightness", "pedometer", "microphone", "wristmotion",
+  "accelerometeruncalibrated",
+  "gyroscopeuncalibrated",
+  "gravity",
+  "totalacceleration",
+  "barometer",
+  "metadata",
+  "orientation",
+  "magnetometeruncalibrated",
+  "compass",
+  "annotation",
+  "battery",
+  "brightness",
+  "pedometer",
+  "microphone",
+  "wristmotion",
 ]);
 
 /** The path of a file inside the drop: its relative path in a chosen folder, else its name. */
@@ -95,7 +116,9 @@ export async function filesFromDrop(dt) {
 /** Collects the files under one entry, paths relative to the drop (no leading "/"). */
 async function walk(entry, out) {
   if (entry.isFile) {
-    const file = await new Promise((ok, fail) => /** @type {FileSystemFileEntry} */ (entry).file(ok, fail));
+    const file = await new Promise((ok, fail) =>
+      /** @type {FileSystemFileEntry} */ (entry).file(ok, fail),
+    );
     out.push({ file, path: entry.fullPath.replace(/^\//, "") });
     return;
   }

@@ -4,8 +4,14 @@
 //
 // Protocol (page → worker): {id, type, ...}
 //   "demo"     {scenario, seed, duration_s, settings}  simulate a ride in wasm and analyse it
-//   "files"    {files: [{name, bytes: ArrayBuffer}], settings}  read ride files and analyse them
-//   "plots"    {x0, x1, buckets}          decimated columns for every time plot in [x0, x1]
+//   "files"    {files: [{name, bytes: ArrayBuffer|Blob}], settings, summary?, plots?}  read ride
+//              files and analyse them. A Blob (a File) is read here, with "reading" progress in
+//              bytes ({unit: "bytes"}). summary: true (the batch table) answers with only
+//              {info, estimate} and keeps no ride; plots: false leaves the plot columns, events,
+//              history and convergence to a later "plots" request with details: true, so the
+//              page can show the result card first ("demo" too).
+//   "plots"    {x0, x1, buckets, details?} decimated columns for every time plot in [x0, x1];
+//              details: true adds {events, history, convergence}
 //   "spectrum" {window_start_s, window_s} gyroscope spectrum of one window
 //   "export"   {what: "calibration"|"csv"|"ride"} calibration JSON, bike-frame CSV, or the ride
 //              as read (sensor frame) as canonical CSV
@@ -43,9 +49,10 @@ function plotData(x0, x1, buckets) {
   return { out, transfer };
 }
 
-function analyse(id, settings, started, timings = {}) {
+/** Feeds the whole ride to a fresh estimator in chunks, posting progress. */
+function estimate(id, settings, timings) {
   const total = session.sampleCount();
-  let t = performance.now();
+  const t = performance.now();
   session.start(settings ?? vf.defaultSettings());
   postMessage({ id, type: "progress", phase: "estimating", done: 0, total });
   let done = 0;
@@ -54,22 +61,54 @@ function analyse(id, settings, started, timings = {}) {
     postMessage({ id, type: "progress", phase: "estimating", done, total });
   }
   timings.estimate_ms = performance.now() - t;
-  t = performance.now();
+}
+
+/** The bike-frame columns, computed once per ride, when plots or exports first need them. */
+let finished = false;
+function finishOnce(timings = {}) {
+  if (finished) return;
+  const t = performance.now();
   session.finish();
+  finished = true;
   timings.bike_frame_ms = performance.now() - t;
-  t = performance.now();
+}
+
+/** The batch table's answer: what was read and the estimate; the ride is not kept. */
+function summarise(id, settings, started, timings) {
+  estimate(id, settings, timings);
+  const info = session.info();
+  const result = session.estimate();
+  session.free();
+  session = null;
+  postMessage({ id, type: "result", info, estimate: result, elapsed_ms: performance.now() - started, timings });
+}
+
+/** What the plots and the event table need beyond the estimate (large for a long ride). */
+function details() {
+  return { events: session.events(), history: session.history(), convergence: session.convergence() };
+}
+
+function analyse(id, settings, started, timings = {}, withPlots = true) {
+  finished = false;
+  estimate(id, settings, timings);
   const [t0, t1] = session.timeRange();
-  const { out, transfer } = plotData(t0, t1, 1400);
-  timings.decimate_ms = performance.now() - t;
+  let out = null;
+  let transfer = [];
+  let more = {};
+  if (withPlots) {
+    finishOnce(timings);
+    const t = performance.now();
+    ({ out, transfer } = plotData(t0, t1, 1400));
+    timings.decimate_ms = performance.now() - t;
+    more = details();
+  }
   postMessage(
     {
       id,
       type: "result",
       info: session.info(),
       estimate: session.estimate(),
-      events: session.events(),
-      history: session.history(),
-      convergence: session.convergence(),
+      ...more,
       truth: session.truth(),
       comparison: session.truthComparison(),
       range: [t0, t1],
@@ -79,6 +118,35 @@ function analyse(id, settings, started, timings = {}) {
     },
     transfer,
   );
+}
+
+const READ_PIECE_BYTES = 4 << 20;
+
+/**
+ * The bytes of each file: an ArrayBuffer as sent, or a Blob (a File) read here in 4 MB pieces
+ * straight into one buffer, posting "reading" progress in bytes after each piece.
+ */
+async function fileBytes(id, files) {
+  const size = (b) => (b instanceof Blob ? b.size : b.byteLength);
+  const total = files.reduce((n, f) => n + size(f.bytes), 0);
+  let done = 0;
+  const out = [];
+  for (const { bytes } of files) {
+    if (!(bytes instanceof Blob)) {
+      out.push(new Uint8Array(bytes));
+      done += bytes.byteLength;
+      continue;
+    }
+    const buf = new Uint8Array(bytes.size);
+    for (let at = 0; at < bytes.size; at += READ_PIECE_BYTES) {
+      const piece = await bytes.slice(at, at + READ_PIECE_BYTES).arrayBuffer();
+      buf.set(new Uint8Array(piece), at);
+      done += piece.byteLength;
+      postMessage({ id, type: "progress", phase: "reading", done, total, unit: "bytes" });
+    }
+    out.push(buf);
+  }
+  return out;
 }
 
 onmessage = async ({ data: msg }) => {
@@ -91,25 +159,30 @@ onmessage = async ({ data: msg }) => {
         session?.free();
         const t = performance.now();
         session = vf.Session.simulate(msg.scenario, BigInt(msg.seed), msg.duration_s);
-        analyse(msg.id, msg.settings, started, { simulate_ms: performance.now() - t });
+        analyse(msg.id, msg.settings, started, { simulate_ms: performance.now() - t }, msg.plots !== false);
         break;
       }
       case "files": {
         postMessage({ id: msg.id, type: "progress", phase: "reading", done: 0, total: 0 });
         const names = msg.files.map((f) => f.name);
-        const bytes = msg.files.map((f) => new Uint8Array(f.bytes));
-        const t = performance.now();
+        let t = performance.now();
+        const bytes = await fileBytes(msg.id, msg.files);
+        const load_ms = performance.now() - t;
+        t = performance.now();
         const next = vf.Session.read(names, bytes);
-        const read_ms = performance.now() - t;
+        const timings = { load_ms, read_ms: performance.now() - t };
         session?.free();
         session = next;
-        analyse(msg.id, msg.settings, started, { read_ms });
+        if (msg.summary) summarise(msg.id, msg.settings, started, timings);
+        else analyse(msg.id, msg.settings, started, timings, msg.plots !== false);
         break;
       }
       case "plots": {
         if (!session) throw new Error("no ride loaded yet");
+        finishOnce();
         const { out, transfer } = plotData(msg.x0, msg.x1, msg.buckets);
-        postMessage({ id: msg.id, type: "plots", plots: out, x0: msg.x0, x1: msg.x1 }, transfer);
+        const more = msg.details ? details() : {};
+        postMessage({ id: msg.id, type: "plots", plots: out, x0: msg.x0, x1: msg.x1, ...more }, transfer);
         break;
       }
       case "spectrum": {
@@ -120,6 +193,7 @@ onmessage = async ({ data: msg }) => {
       }
       case "export": {
         if (!session) throw new Error("no ride loaded yet");
+        finishOnce();
         const text =
           msg.what === "calibration" ? session.calibrationJson() : msg.what === "ride" ? session.rideCsv() : session.bikeFrameCsv();
         postMessage({ id: msg.id, type: "export", what: msg.what, text, name: session.info().source_name });

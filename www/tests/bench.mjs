@@ -1,5 +1,7 @@
 // Browser benchmark (not a test): a 1-hour ride at 100 Hz as canonical CSV, from the file input's
-// change event to every plot drawn (two animation frames after the result is rendered).
+// change event to the result card on screen ("result") and to every plot drawn ("plots"; two
+// animation frames after each is rendered). Timings per phase come from the worker and the page.
+// For a folder of rides see bench-batch.mjs.
 // Run: node www/tests/bench.mjs [minutes=60] [runs=3]   (needs www/pkg: bash scripts/serve.sh or
 // `source scripts/lib.sh; build_wasm`)
 import { launch, openPage, simulatedCsv } from "./harness.mjs";
@@ -11,21 +13,26 @@ const mb = (Buffer.byteLength(ride.csv) / 1e6).toFixed(1);
 console.log(`ride: ${minutes} min, ${ride.samples} samples, ${mb} MB of CSV`);
 const env = await launch();
 const times = [];
+const cards = [];
 try {
   for (let i = 0; i < runs; i++) {
     const page = await openPage(env.browser, `${env.url}?demo=0`);
     await page.waitForFunction(() => document.body.dataset.state === "idle");
     await page.locator("#file").setInputFiles({ name: `bench-${minutes}min.csv`, mimeType: "text/csv", buffer: Buffer.from(ride.csv) });
     await page.waitForFunction(() => ["ready", "error"].includes(document.body.dataset.state) && window.veloframe.drawnMs != null, null, { timeout: 300_000 });
-    const r = await page.evaluate(() => ({ ms: window.veloframe.drawnMs, timings: window.veloframe.result?.timings, state: document.body.dataset.state, plots: window.veloframe.plots.count, error: document.getElementById("error").textContent }));
+    const r = await page.evaluate(() => ({ ms: window.veloframe.drawnMs, resultMs: window.veloframe.resultMs, timings: window.veloframe.result?.timings, state: document.body.dataset.state, plots: window.veloframe.plots.count, error: document.getElementById("error").textContent }));
     if (r.state !== "ready") throw new Error(r.error);
     times.push(r.ms);
+    cards.push(r.resultMs);
     const parts = Object.entries(r.timings ?? {}).map(([k, v]) => `${k.replace(/_ms$/, "")} ${Math.round(v)}`).join(", ");
-    console.log(`run ${i + 1}: ${(r.ms / 1000).toFixed(3)} s from drop to ${r.plots} plots drawn (ms: ${parts})`);
+    console.log(`run ${i + 1}: drop to result ${(r.resultMs / 1000).toFixed(3)} s, to ${r.plots} plots drawn ${(r.ms / 1000).toFixed(3)} s (ms: ${parts})`);
     await page.context().close();
   }
 } finally {
   await env.close();
 }
-times.sort((a, b) => a - b);
-console.log(`median ${(times[Math.floor(times.length / 2)] / 1000).toFixed(3)} s (best ${(times[0] / 1000).toFixed(3)} s) over ${runs} runs`);
+const summary = (v) => {
+  v.sort((a, b) => a - b);
+  return `median ${(v[Math.floor(v.length / 2)] / 1000).toFixed(3)} s (best ${(v[0] / 1000).toFixed(3)} s)`;
+};
+console.log(`drop to result: ${summary(cards)}; drop to all plots: ${summary(times)}; over ${runs} runs`);

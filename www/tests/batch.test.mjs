@@ -1,0 +1,300 @@
+// Browser tests of the batch table (www/batch.js): a folder of simulated rides in headless
+// Chromium → one row per ride with the status the wasm core gives in Node for the same file,
+// sorting, the CSV and JSON exports, a row opening the ride's full view, a drop of several files,
+// and the page answering input within 100 ms while a batch runs.
+import { test, before, after } from "node:test";
+import assert from "node:assert/strict";
+import {
+  mkdtempSync,
+  writeFileSync,
+  readFileSync,
+  mkdirSync,
+  copyFileSync,
+  readdirSync,
+  rmSync,
+} from "node:fs";
+import { tmpdir } from "node:os";
+import { resolve } from "node:path";
+import { launch, openPage, settled, wasm, ROOT, ARTIFACTS } from "./harness.mjs";
+
+// The page must handle input within this many milliseconds while a batch runs (issue 13).
+const INPUT_DELAY_LIMIT_MS = 100;
+
+let env;
+let dir;
+/** The folder's rides as the table names them, with the core's own estimate (null: unreadable). */
+const expected = new Map();
+
+/** Reads and estimates one ride in Node with the same wasm build and the default settings. */
+function estimateInNode(vf, names, files) {
+  try {
+    const s = vf.Session.read(names, files);
+    s.start(vf.defaultSettings());
+    s.feed(s.sampleCount());
+    const e = s.estimate();
+    s.free();
+    return e;
+  } catch {
+    return null;
+  }
+}
+
+before(async () => {
+  const vf = await wasm();
+  dir = mkdtempSync(resolve(tmpdir(), "veloframe-batch-"));
+  const rides = resolve(dir, "rides");
+  mkdirSync(resolve(rides, "phyphox-run"), { recursive: true });
+  // Rides of different fates: long enough to find the mounting, too short, a loose mount.
+  const sims = [
+    ["commute-seed4.csv", "commute_hills", 4, 600],
+    ["short-seed2.csv", "flat", 2, 40],
+    ["loose-seed1.csv", "loose_mount", 1, 300],
+    ["stop-go-seed5.csv", "stop_and_go", 5, 480],
+  ];
+  for (const [name, scenario, seed, duration] of sims) {
+    const s = vf.Session.simulate(scenario, BigInt(seed), duration);
+    const bytes = Buffer.from(s.rideCsv());
+    s.free();
+    writeFileSync(resolve(rides, name), bytes);
+    expected.set(`rides/${name}`, estimateInNode(vf, [name], [bytes]));
+  }
+  writeFileSync(resolve(rides, "broken.csv"), "time_s,acc_x_mps2\n0.0,abc\n");
+  expected.set("rides/broken.csv", null);
+  const phyphox = resolve(ROOT, "tests/data/phyphox");
+  const parts = readdirSync(phyphox).sort();
+  for (const f of parts) copyFileSync(resolve(phyphox, f), resolve(rides, "phyphox-run", f));
+  expected.set(
+    "rides/phyphox-run/",
+    estimateInNode(
+      vf,
+      parts.map((f) => `rides/phyphox-run/${f}`),
+      parts.map((f) => readFileSync(resolve(phyphox, f))),
+    ),
+  );
+  env = await launch();
+});
+after(async () => {
+  await env?.close();
+  if (dir) rmSync(dir, { recursive: true, force: true });
+});
+
+/** Opens the page, chooses the folder, waits for the whole table. */
+async function tableOfFolder() {
+  const page = await openPage(env.browser, `${env.url}?demo=0`);
+  assert.equal(await settled(page), "idle");
+  await page.locator("#folder").setInputFiles(resolve(dir, "rides"));
+  await page.waitForFunction(() => document.body.dataset.batch === "done", null, {
+    timeout: 120_000,
+  });
+  return page;
+}
+
+const tableRows = (page) =>
+  page.evaluate(() =>
+    [...document.querySelectorAll("#batch-table tbody tr")].map((tr) =>
+      [...tr.cells].map((td) => td.textContent),
+    ),
+  );
+const columnIndex = (page, key) =>
+  page.evaluate(
+    (key) =>
+      [...document.querySelectorAll("#batch-table thead th")].findIndex(
+        (th) => th.dataset.key === key,
+      ),
+    key,
+  );
+
+test("a folder of rides fills the table: one row per ride, the core's status, mounting and bound", async () => {
+  const page = await tableOfFolder();
+  const rows = await tableRows(page);
+  assert.equal(rows.length, expected.size, JSON.stringify(rows.map((r) => r[0])));
+  const [yaw, bound] = [await columnIndex(page, "yaw_deg"), await columnIndex(page, "bound_deg")];
+  const statuses = new Set();
+  for (const cells of rows) {
+    const e = expected.get(cells[0]);
+    assert.ok(expected.has(cells[0]), `unexpected ride ${cells[0]}`);
+    const status = e ? e.status : "error";
+    statuses.add(status);
+    assert.equal(cells[1], status.replaceAll("_", " "), cells[0]);
+    assert.equal(
+      cells[yaw],
+      e?.roll_pitch_yaw_deg ? e.roll_pitch_yaw_deg[2].toFixed(1) : "–",
+      cells[0],
+    );
+    const b = e?.orientation_bound_95_deg ?? e?.orientation_uncertainty_deg;
+    assert.equal(cells[bound], b != null ? b.toFixed(2) : "–", cells[0]);
+    if (!e) assert.match(cells.at(-1), /broken\.csv.*line/);
+  }
+  assert.ok(statuses.size >= 3, `the folder should give several statuses, got ${[...statuses]}`);
+  const status = await page.locator("#batch-status").textContent();
+  assert.match(
+    status,
+    new RegExp(`${expected.size} of ${expected.size} rides analysed \\(1 could not be read\\)`),
+  );
+  await page.locator("#batch").screenshot({ path: resolve(ARTIFACTS, "dashboard-batch.png") });
+  assert.deepEqual(page.problems, []);
+  await page.context().close();
+});
+
+test("clicking a column sorts the table by it, again reverses; unknown values stay last", async () => {
+  const page = await tableOfFolder();
+  const yaw = await columnIndex(page, "yaw_deg");
+  const yaws = async () => (await tableRows(page)).map((r) => r[yaw]);
+  const known = [...expected.values()]
+    .filter((e) => e?.roll_pitch_yaw_deg)
+    .map((e) => e.roll_pitch_yaw_deg[2]);
+  const missing = expected.size - known.length;
+  const asText = (v) => v.map((x) => x.toFixed(1));
+  await page.locator('#batch-table th[data-key="yaw_deg"] button').click();
+  assert.deepEqual(await yaws(), [
+    ...asText([...known].sort((a, b) => a - b)),
+    ...Array(missing).fill("–"),
+  ]);
+  assert.equal(
+    await page.locator('#batch-table th[data-key="yaw_deg"]').getAttribute("aria-sort"),
+    "ascending",
+  );
+  await page.locator('#batch-table th[data-key="yaw_deg"] button').click();
+  assert.deepEqual(await yaws(), [
+    ...asText([...known].sort((a, b) => b - a)),
+    ...Array(missing).fill("–"),
+  ]);
+  await page.locator('#batch-table th[data-key="ride"] button').click();
+  const names = (await tableRows(page)).map((r) => r[0]);
+  assert.deepEqual(
+    names,
+    [...names].sort((a, b) => a.localeCompare(b, "en", { numeric: true })),
+  );
+  await page.context().close();
+});
+
+test("the table exports as CSV and JSON, in the table's order, with the core's numbers", async () => {
+  const page = await tableOfFolder();
+  await page.locator('#batch-table th[data-key="status"] button').click();
+  const order = (await tableRows(page)).map((r) => r[0]);
+  const [csvDl] = await Promise.all([
+    page.waitForEvent("download"),
+    page.locator("#batch-export-csv").click(),
+  ]);
+  assert.equal(csvDl.suggestedFilename(), "veloframe-rides.csv");
+  const lines = readFileSync(await csvDl.path(), "utf8")
+    .trimEnd()
+    .split("\n");
+  const head = lines[0].split(",");
+  assert.equal(lines.length, expected.size + 1);
+  const [jsonDl] = await Promise.all([
+    page.waitForEvent("download"),
+    page.locator("#batch-export-json").click(),
+  ]);
+  const json = JSON.parse(readFileSync(await jsonDl.path(), "utf8"));
+  assert.deepEqual(
+    json.map((o) => o.file),
+    order,
+  );
+  for (const [i, o] of json.entries()) {
+    const e = expected.get(o.file);
+    const cells = lines[i + 1].split(",");
+    assert.equal(cells[0], o.file);
+    if (!e) {
+      assert.match(o.error.message, /broken\.csv/);
+      assert.equal(cells[head.indexOf("status")], "error");
+      continue;
+    }
+    assert.equal(o.status, e.status);
+    assert.deepEqual(o.rotation_sf_to_bf, e.rotation_sf_to_bf);
+    assert.deepEqual(o.acc_bias_sf_mps2, e.acc_bias_sf_mps2);
+    assert.ok(o.input.samples > 0 && typeof o.input.format === "string", JSON.stringify(o.input));
+    assert.equal(cells[head.indexOf("status")], e.status);
+    const rollCsv = cells[head.indexOf("roll_deg")];
+    assert.equal(rollCsv, e.roll_pitch_yaw_deg ? String(e.roll_pitch_yaw_deg[0]) : "");
+    assert.equal(Number(cells[head.indexOf("gyro_bias_sf_z_dps")]), e.gyro_bias_sf_dps[2]);
+  }
+  await page.context().close();
+});
+
+test("clicking a row opens that ride's full view", async () => {
+  const page = await tableOfFolder();
+  const name = "rides/commute-seed4.csv";
+  await page.locator("#batch-table tbody tr", { hasText: name }).click();
+  await page.waitForFunction(
+    (n) =>
+      document.body.dataset.state === "ready" && window.veloframe.result?.info.source_name === n,
+    name,
+    { timeout: 60_000 },
+  );
+  const e = expected.get(name);
+  assert.equal(await page.locator("#status-text").getAttribute("data-status"), e.status);
+  assert.deepEqual(
+    await page.evaluate(() => window.veloframe.result.estimate.rotation_sf_to_bf),
+    e.rotation_sf_to_bf,
+  );
+  await page.waitForFunction(() => window.veloframe.plots.count >= 7, null, { timeout: 30_000 });
+  assert.equal(await page.locator("#batch").isVisible(), true, "the table stays");
+  assert.deepEqual(page.problems, []);
+  await page.context().close();
+});
+
+test("several files dropped together: rides by the grouping rule, a phone export stays one ride", async () => {
+  const page = await openPage(env.browser, `${env.url}?demo=0`);
+  await settled(page);
+  const phyphox = resolve(ROOT, "tests/data/phyphox");
+  const files = [
+    ...readdirSync(phyphox).map((f) => ({
+      name: f,
+      text: readFileSync(resolve(phyphox, f), "utf8"),
+    })),
+    { name: "short.csv", text: readFileSync(resolve(dir, "rides/short-seed2.csv"), "utf8") },
+  ];
+  const dt = await page.evaluateHandle((files) => {
+    const dt = new DataTransfer();
+    for (const f of files) dt.items.add(new File([f.text], f.name, { type: "text/csv" }));
+    return dt;
+  }, files);
+  await page.dispatchEvent("#drop", "drop", { dataTransfer: dt });
+  await page.waitForFunction(() => document.body.dataset.batch === "done", null, {
+    timeout: 60_000,
+  });
+  const rows = await tableRows(page);
+  assert.deepEqual(rows.map((r) => r[0]).sort(), ["phone export", "short.csv"]);
+  const phone = rows.find((r) => r[0] === "phone export");
+  assert.equal(phone[1], expected.get("rides/phyphox-run/").status.replaceAll("_", " "));
+  await page.context().close();
+});
+
+test("the page handles input within 100 ms while a batch runs", async () => {
+  const page = await openPage(env.browser, `${env.url}?demo=0`);
+  await settled(page);
+  // The probe: every keydown's delay from the event's time stamp to its handler, and long tasks.
+  await page.evaluate(() => {
+    window.probe = { delays: [], longTasks: [] };
+    document
+      .getElementById("seed")
+      .addEventListener("keydown", (e) =>
+        window.probe.delays.push(performance.now() - e.timeStamp),
+      );
+    new PerformanceObserver((list) => {
+      for (const t of list.getEntries()) window.probe.longTasks.push(t.duration);
+    }).observe({ type: "longtask" });
+  });
+  await page.locator("#folder").setInputFiles(resolve(dir, "rides"));
+  await page.locator("#seed").focus();
+  let presses = 0;
+  while ((await page.evaluate(() => document.body.dataset.batch)) !== "done") {
+    await page.keyboard.press(presses % 2 ? "ArrowUp" : "ArrowDown");
+    presses++;
+    await page.waitForTimeout(20);
+  }
+  const probe = await page.evaluate(() => window.probe);
+  assert.ok(
+    probe.delays.length >= 5,
+    `only ${probe.delays.length} key presses landed during the batch`,
+  );
+  const worstDelay = Math.max(...probe.delays);
+  const worstTask = Math.max(0, ...probe.longTasks);
+  console.log(
+    `responsiveness: ${probe.delays.length} key presses, worst input delay ${worstDelay.toFixed(1)} ms, longest main-thread task ${worstTask.toFixed(0)} ms (${probe.longTasks.length} over 50 ms)`,
+  );
+  assert.ok(worstDelay < INPUT_DELAY_LIMIT_MS, `input waited ${worstDelay.toFixed(1)} ms`);
+  assert.ok(worstTask < INPUT_DELAY_LIMIT_MS, `a main-thread task ran ${worstTask.toFixed(0)} ms`);
+  await page.context().close();
+});

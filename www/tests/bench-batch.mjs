@@ -1,0 +1,81 @@
+// Browser benchmark (not a test): a folder of rides (default 100 rides of 15 minutes, canonical
+// CSV at 100 Hz, scenarios and seeds cycled) chosen with the folder picker, from the input's
+// change event to the whole batch table filled and drawn. Prints where the time went: reading the
+// File in the workers (load), parsing (read), estimating, summed over rides.
+// Run: node www/tests/bench-batch.mjs [rides=100] [minutes=15] [runs=3]   (needs www/pkg)
+// The rides are simulated once into $TMPDIR/veloframe-bench-rides-<rides>x<minutes>min and reused.
+import { existsSync, mkdirSync, writeFileSync, readdirSync, statSync } from "node:fs";
+import { tmpdir } from "node:os";
+import { resolve } from "node:path";
+import { launch, openPage, wasm } from "./harness.mjs";
+
+const count = Number(process.argv[2] ?? 100);
+const minutes = Number(process.argv[3] ?? 15);
+const runs = Number(process.argv[4] ?? 3);
+const SCENARIOS = [
+  "commute_hills",
+  "flat",
+  "stop_and_go",
+  "rough_road",
+  "weak_sway",
+  "no_braking",
+  "large_biases",
+  "loose_mount",
+];
+
+const dir = resolve(tmpdir(), `veloframe-bench-rides-${count}x${minutes}min`);
+if (!existsSync(resolve(dir, ".complete"))) {
+  mkdirSync(dir, { recursive: true });
+  const vf = await wasm();
+  for (let i = 0; i < count; i++) {
+    const s = vf.Session.simulate(SCENARIOS[i % SCENARIOS.length], BigInt(1 + i), minutes * 60);
+    writeFileSync(resolve(dir, `ride-${String(i + 1).padStart(3, "0")}.csv`), s.rideCsv());
+    s.free();
+  }
+  writeFileSync(resolve(dir, ".complete"), "");
+}
+const files = readdirSync(dir).filter((f) => f.endsWith(".csv"));
+const bytes = files.reduce((n, f) => n + statSync(resolve(dir, f)).size, 0);
+console.log(
+  `folder: ${files.length} rides of ${minutes} min, ${(bytes / 1e6).toFixed(0)} MB of CSV (${dir})`,
+);
+
+const env = await launch();
+const times = [];
+try {
+  for (let i = 0; i < runs; i++) {
+    const page = await openPage(env.browser, `${env.url}?demo=0`);
+    await page.waitForFunction(() => document.body.dataset.state === "idle");
+    await page.locator("#folder").setInputFiles(dir);
+    await page.waitForFunction(() => document.body.dataset.batch === "done", null, {
+      timeout: 600_000,
+    });
+    const r = await page.evaluate(() => {
+      const b = window.veloframe.batch;
+      const sum = (k) => b.rows.reduce((n, row) => n + (row.timings?.[k] ?? 0), 0);
+      return {
+        ms: b.doneMs,
+        workers: b.workers,
+        rows: b.rows.length,
+        failed: b.rows.filter((row) => row.state !== "done").length,
+        load: sum("load_ms"),
+        read: sum("read_ms"),
+        estimate: sum("estimate_ms"),
+      };
+    });
+    if (r.failed) throw new Error(`${r.failed} of ${r.rows} rides failed`);
+    times.push(r.ms);
+    const per = (v) =>
+      `${Math.round(v)} ms (${((100 * v) / (r.workers * r.ms)).toFixed(0)} % of ${r.workers} workers' time)`;
+    console.log(
+      `run ${i + 1}: ${(r.ms / 1000).toFixed(2)} s from folder chosen to ${r.rows} rows drawn; summed over rides: load ${per(r.load)}, read ${per(r.read)}, estimate ${per(r.estimate)}`,
+    );
+    await page.context().close();
+  }
+} finally {
+  await env.close();
+}
+times.sort((a, b) => a - b);
+console.log(
+  `median ${(times[Math.floor(times.length / 2)] / 1000).toFixed(2)} s (best ${(times[0] / 1000).toFixed(2)} s) over ${runs} runs`,
+);
