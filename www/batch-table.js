@@ -1,10 +1,19 @@
 // @ts-check
 // The batch table on the page: one row per ride, one header button per column (click sorts by it,
-// again reverses), rows updated in place as results arrive (at most once per animation frame), and
+// again reverses), rows updated in place as results arrive (at most every REDRAW_EVERY_MS), and
 // a click or Enter on a finished row opens that ride's full view.
 import { COLUMNS, compareRows, orientationBound, rowStatus, allWarnings } from "./batch-rows.js";
 
 /** @typedef {import("./batch-rows.js").Row} Row */
+
+/**
+ * Rows changed since the last redraw are written at most this often: each redraw lays the whole
+ * table out again, and the page's thread shares the cores with the workers.
+ */
+export const REDRAW_EVERY_MS = 250;
+
+/** A number to `digits` decimals, without a "-0" for a small negative value. */
+const fixed = (v, digits) => Number(v).toFixed(digits).replace(/^-(0\.?0*)$/, "$1");
 
 export class BatchTable {
   /**
@@ -92,9 +101,10 @@ export class BatchTable {
         v == null || v === ""
           ? "–"
           : col.digits != null
-            ? Number(v).toFixed(col.digits)
+            ? fixed(v, col.digits)
             : String(v);
       if (col.key === "status") td.textContent = status.replaceAll("_", " ");
+      if (col.key === "ride" || col.key === "note") td.title = td.textContent ?? ""; // one line; all on hover
       if (col.key === "bound_deg" && v != null) td.title = orientationBound(row.estimate).kind;
       if (col.key === "warnings" && row.state === "done")
         td.title = allWarnings(row)
@@ -103,10 +113,13 @@ export class BatchTable {
     });
   }
 
-  /** Marks a row changed; the table catches up on the next animation frame. @param {Row} row */
+  /** Marks a row changed; the table catches up within REDRAW_EVERY_MS. @param {Row} row */
   update(row) {
     this.dirty.add(row);
-    if (!this.frame) this.frame = requestAnimationFrame(() => this.flush());
+    if (!this.frame) {
+      this.frame = 1;
+      setTimeout(() => requestAnimationFrame(() => this.flush()), REDRAW_EVERY_MS);
+    }
   }
 
   flush() {

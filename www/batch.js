@@ -4,7 +4,7 @@
 // as the answer arrives, progress shows bytes read and rides done, and the table exports as CSV
 // or JSON. The page's own worker (the single-ride view) is not used here.
 import { WorkerPool } from "./pool.js";
-import { BatchTable } from "./batch-table.js";
+import { BatchTable, REDRAW_EVERY_MS } from "./batch-table.js";
 import { rowsCsv, rowsJson } from "./batch-rows.js";
 
 /** At most this many workers, whatever the core count (each holds one ride in memory). */
@@ -127,10 +127,11 @@ export class Batch {
 
   scheduleStatus() {
     if (!this.statusFrame) {
-      this.statusFrame = requestAnimationFrame(() => {
+      this.statusFrame = 1;
+      setTimeout(() => {
         this.statusFrame = 0;
         this.showStatus();
-      });
+      }, REDRAW_EVERY_MS);
     }
   }
 

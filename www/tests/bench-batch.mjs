@@ -1,13 +1,14 @@
 // Browser benchmark (not a test): a folder of rides (default 100 rides of 15 minutes, canonical
 // CSV at 100 Hz, scenarios and seeds cycled) chosen with the folder picker, from the input's
 // change event to the whole batch table filled and drawn. Prints where the time went: reading the
-// File in the workers (load), parsing (read), estimating, summed over rides.
+// File in the workers (load), parsing (read), estimating, summed over rides, and the CPU seconds
+// the browser's processes used (on a shared machine the wall clock mostly measures the others).
 // Run: node www/tests/bench-batch.mjs [rides=100] [minutes=15] [runs=3]   (needs www/pkg)
 // The rides are simulated once into $TMPDIR/veloframe-bench-rides-<rides>x<minutes>min and reused.
 import { existsSync, mkdirSync, writeFileSync, readdirSync, statSync } from "node:fs";
-import { tmpdir } from "node:os";
+import { tmpdir, loadavg } from "node:os";
 import { resolve } from "node:path";
-import { launch, openPage, wasm } from "./harness.mjs";
+import { launch, openPage, wasm, CpuMeter } from "./harness.mjs";
 
 const count = Number(process.argv[2] ?? 100);
 const minutes = Number(process.argv[3] ?? 15);
@@ -46,6 +47,15 @@ try {
   for (let i = 0; i < runs; i++) {
     const page = await openPage(env.browser, `${env.url}?demo=0`);
     await page.waitForFunction(() => document.body.dataset.state === "idle");
+    await page.evaluate(() => {
+      window.longTasks = [];
+      new PerformanceObserver((l) => {
+        for (const t of l.getEntries()) window.longTasks.push(t.duration);
+      }).observe({ type: "longtask" });
+    });
+    const load = loadavg()[0];
+    const meter = new CpuMeter();
+    const sampler = setInterval(() => meter.sample(), 100);
     await page.locator("#folder").setInputFiles(dir);
     await page.waitForFunction(() => document.body.dataset.batch === "done", null, {
       timeout: 600_000,
@@ -61,14 +71,20 @@ try {
         load: sum("load_ms"),
         read: sum("read_ms"),
         estimate: sum("estimate_ms"),
+        longTasks: window.longTasks,
       };
     });
+    clearInterval(sampler);
+    const cpu = meter.summary();
     if (r.failed) throw new Error(`${r.failed} of ${r.rows} rides failed`);
     times.push(r.ms);
     const per = (v) =>
       `${Math.round(v)} ms (${((100 * v) / (r.workers * r.ms)).toFixed(0)} % of ${r.workers} workers' time)`;
     console.log(
-      `run ${i + 1}: ${(r.ms / 1000).toFixed(2)} s from folder chosen to ${r.rows} rows drawn; summed over rides: load ${per(r.load)}, read ${per(r.read)}, estimate ${per(r.estimate)}`,
+      `run ${i + 1}: ${(r.ms / 1000).toFixed(2)} s from folder chosen to ${r.rows} rows drawn ` +
+        `(load average ${load.toFixed(1)}; ${cpu}); summed over rides: ` +
+        `load ${per(r.load)}, read ${per(r.read)}, estimate ${per(r.estimate)}; page thread: ` +
+        `${r.longTasks.length} tasks over 50 ms, longest ${Math.round(Math.max(0, ...r.longTasks))} ms`,
     );
     await page.context().close();
   }

@@ -4,13 +4,19 @@
 // For a folder of rides see bench-batch.mjs.
 // Run: node www/tests/bench.mjs [minutes=60] [runs=3]   (needs www/pkg: bash scripts/serve.sh or
 // `source scripts/lib.sh; build_wasm`)
-import { launch, openPage, simulatedCsv } from "./harness.mjs";
+import { writeFileSync } from "node:fs";
+import { tmpdir, loadavg } from "node:os";
+import { resolve } from "node:path";
+import { launch, openPage, simulatedCsv, CpuMeter } from "./harness.mjs";
 
 const minutes = Number(process.argv[2] ?? 60);
 const runs = Number(process.argv[3] ?? 3);
 const ride = await simulatedCsv("commute_hills", 1, minutes * 60);
 const mb = (Buffer.byteLength(ride.csv) / 1e6).toFixed(1);
 console.log(`ride: ${minutes} min, ${ride.samples} samples, ${mb} MB of CSV`);
+// A file on disk, as a user's would be (a buffer would cross the DevTools protocol first).
+const path = resolve(tmpdir(), `veloframe-bench-${minutes}min.csv`);
+writeFileSync(path, ride.csv);
 const env = await launch();
 const times = [];
 const cards = [];
@@ -18,14 +24,37 @@ try {
   for (let i = 0; i < runs; i++) {
     const page = await openPage(env.browser, `${env.url}?demo=0`);
     await page.waitForFunction(() => document.body.dataset.state === "idle");
-    await page.locator("#file").setInputFiles({ name: `bench-${minutes}min.csv`, mimeType: "text/csv", buffer: Buffer.from(ride.csv) });
-    await page.waitForFunction(() => ["ready", "error"].includes(document.body.dataset.state) && window.veloframe.drawnMs != null, null, { timeout: 300_000 });
-    const r = await page.evaluate(() => ({ ms: window.veloframe.drawnMs, resultMs: window.veloframe.resultMs, timings: window.veloframe.result?.timings, state: document.body.dataset.state, plots: window.veloframe.plots.count, error: document.getElementById("error").textContent }));
+    const load = loadavg()[0];
+    const meter = new CpuMeter();
+    const sampler = setInterval(() => meter.sample(), 100);
+    await page.locator("#file").setInputFiles(path);
+    await page.waitForFunction(
+      () =>
+        ["ready", "error"].includes(document.body.dataset.state) &&
+        window.veloframe.drawnMs != null,
+      null,
+      { timeout: 300_000 },
+    );
+    const r = await page.evaluate(() => ({
+      ms: window.veloframe.drawnMs,
+      resultMs: window.veloframe.resultMs,
+      timings: window.veloframe.result?.timings,
+      state: document.body.dataset.state,
+      plots: window.veloframe.plots.count,
+      error: document.getElementById("error").textContent,
+    }));
+    clearInterval(sampler);
+    const cpu = meter.summary();
     if (r.state !== "ready") throw new Error(r.error);
     times.push(r.ms);
     cards.push(r.resultMs);
-    const parts = Object.entries(r.timings ?? {}).map(([k, v]) => `${k.replace(/_ms$/, "")} ${Math.round(v)}`).join(", ");
-    console.log(`run ${i + 1}: drop to result ${(r.resultMs / 1000).toFixed(3)} s, to ${r.plots} plots drawn ${(r.ms / 1000).toFixed(3)} s (ms: ${parts})`);
+    const parts = Object.entries(r.timings ?? {})
+      .map(([k, v]) => `${k.replace(/_ms$/, "")} ${Math.round(v)}`)
+      .join(", ");
+    console.log(
+      `run ${i + 1}: drop to result ${(r.resultMs / 1000).toFixed(3)} s, to ${r.plots} plots drawn ` +
+        `${(r.ms / 1000).toFixed(3)} s (load average ${load.toFixed(1)}; ${cpu}; ms: ${parts})`,
+    );
     await page.context().close();
   }
 } finally {
@@ -35,4 +64,6 @@ const summary = (v) => {
   v.sort((a, b) => a - b);
   return `median ${(v[Math.floor(v.length / 2)] / 1000).toFixed(3)} s (best ${(v[0] / 1000).toFixed(3)} s)`;
 };
-console.log(`drop to result: ${summary(cards)}; drop to all plots: ${summary(times)}; over ${runs} runs`);
+console.log(
+  `drop to result: ${summary(cards)}; drop to all plots: ${summary(times)}; over ${runs} runs`,
+);

@@ -1,6 +1,6 @@
 // Shared by the browser tests and the benchmark: serves www/ on a free 127.0.0.1 port, drives
 // Debian's headless Chromium with playwright-core, and simulates rides with the wasm core in Node.
-import { readFileSync, mkdirSync } from "node:fs";
+import { readFileSync, mkdirSync, readdirSync } from "node:fs";
 import { dirname, resolve } from "node:path";
 import { fileURLToPath } from "node:url";
 import { chromium } from "playwright-core";
@@ -70,4 +70,85 @@ export function geodesicDeg(a, b) {
   let tr = 0;
   for (let i = 0; i < 3; i++) for (let j = 0; j < 3; j++) tr += a[i][j] * b[i][j];
   return (Math.acos(Math.max(-1, Math.min(1, (tr - 1) / 2))) * 180) / Math.PI;
+}
+
+/** One reading of /proc/<pid>/stat or /proc/<pid>/task/<tid>/stat, or null if it ended. */
+function procStat(path) {
+  try {
+    const stat = readFileSync(path, "utf8");
+    const close = stat.lastIndexOf(")");
+    const f = stat.slice(close + 2).split(" ");
+    const name = stat.slice(stat.indexOf("(") + 1, close);
+    return { name, ppid: f[1], s: (Number(f[11]) + Number(f[12])) / CLOCK_TICKS_PER_S };
+  } catch {
+    return null;
+  }
+}
+
+/** USER_HZ, the unit of the times in /proc/<pid>/stat (100 on every common Linux kernel). */
+const CLOCK_TICKS_PER_S = 100;
+
+/**
+ * CPU seconds (user + system) of the browser this Node process started, per process type
+ * (browser, renderer, gpu-process, utility) and thread name (Chromium names its threads:
+ * CrRendererMain is the page, DedicatedWorker the Web Workers, ThreadPoolForeg background work
+ * such as file reading and wasm compilation), from /proc on Linux. `sample()` while the work runs
+ * (threads that end keep their last reading), `summary()` after. On a shared machine the CPU time
+ * says what the work costs whatever the load; elsewhere it says "not available".
+ */
+export class CpuMeter {
+  constructor() {
+    /** @type {Map<string, {key: string, s: number}>} */
+    this.first = this.read();
+    this.last = new Map(this.first);
+  }
+
+  read() {
+    const out = new Map();
+    let pids;
+    try {
+      pids = readdirSync("/proc").filter((d) => /^\d+$/.test(d));
+    } catch {
+      return out;
+    }
+    const parent = new Map(pids.map((p) => [p, procStat(`/proc/${p}/stat`)?.ppid]));
+    const mine = (pid) => {
+      for (let p = parent.get(pid), n = 0; p && n < 32; p = parent.get(p), n++) if (p === String(process.pid)) return true;
+      return false;
+    };
+    for (const pid of pids.filter(mine)) {
+      let type = "browser";
+      let tids = [];
+      try {
+        type = /--type=([\w-]+)/.exec(readFileSync(`/proc/${pid}/cmdline`, "utf8"))?.[1] ?? "browser";
+        tids = readdirSync(`/proc/${pid}/task`);
+      } catch {
+        continue;
+      }
+      for (const tid of tids) {
+        const t = procStat(`/proc/${pid}/task/${tid}/stat`);
+        if (t) out.set(`${pid}/${tid}`, { key: `${type} ${t.name}`, s: t.s });
+      }
+    }
+    return out;
+  }
+
+  sample() {
+    for (const [id, t] of this.read()) this.last.set(id, t);
+  }
+
+  /** Total and the busiest process/thread kinds since the meter was made. */
+  summary(top = 6) {
+    this.sample();
+    if (!this.last.size) return "CPU time not available";
+    const by = new Map();
+    let total = 0;
+    for (const [id, t] of this.last) {
+      const d = t.s - (this.first.get(id)?.s ?? 0);
+      total += d;
+      by.set(t.key, (by.get(t.key) ?? 0) + d);
+    }
+    const parts = [...by].filter(([, s]) => s >= 0.01).sort((a, b) => b[1] - a[1]).slice(0, top);
+    return `browser CPU ${total.toFixed(2)} s: ${parts.map(([k, s]) => `${k} ${s.toFixed(2)}`).join(", ")}`;
+  }
 }
