@@ -13,7 +13,10 @@ import { COLUMNS, compareRows, orientationBound, rowStatus, allWarnings } from "
 export const REDRAW_EVERY_MS = 250;
 
 /** A number to `digits` decimals, without a "-0" for a small negative value. */
-const fixed = (v, digits) => Number(v).toFixed(digits).replace(/^-(0\.?0*)$/, "$1");
+const fixed = (v, digits) =>
+  Number(v)
+    .toFixed(digits)
+    .replace(/^-(0\.?0*)$/, "$1");
 
 export class BatchTable {
   /**
@@ -98,11 +101,7 @@ export class BatchTable {
       const td = tr.cells[i];
       const v = col.value(row);
       td.textContent =
-        v == null || v === ""
-          ? "–"
-          : col.digits != null
-            ? fixed(v, col.digits)
-            : String(v);
+        v == null || v === "" ? "–" : col.digits != null ? fixed(v, col.digits) : String(v);
       if (col.key === "status") td.textContent = status.replaceAll("_", " ");
       if (col.key === "ride" || col.key === "note") td.title = td.textContent ?? ""; // one line; all on hover
       if (col.key === "bound_deg" && v != null) td.title = orientationBound(row.estimate).kind;
