@@ -178,6 +178,7 @@ export class Batch {
       if (!["done", "error"].includes(row.state)) row.state = "cancelled";
     pool.terminate();
     for (const row of this.rows) this.table.update(row);
+    this.table.flush();
     this.setRunning(false);
     this.showStatus();
   }

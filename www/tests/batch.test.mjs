@@ -309,3 +309,28 @@ test("the page handles input within 100 ms while a batch runs", async () => {
   // the other processes' load as much as the page (the input delay above is the requirement).
   await page.context().close();
 });
+
+test("Cancel rides stops the batch: unfinished rows say cancelled, and the next batch runs", async () => {
+  const page = await openPage(env.browser, `${env.url}?demo=0`);
+  await settled(page);
+  const folder = resolve(dir, "cancel");
+  mkdirSync(folder, { recursive: true });
+  for (let i = 0; i < 12; i++) {
+    copyFileSync(resolve(dir, "rides/commute-seed4.csv"), resolve(folder, `copy-${i}.csv`));
+  }
+  await page.locator("#folder").setInputFiles(folder);
+  await page.waitForFunction(() => document.body.dataset.batch === "running");
+  await page.locator("#batch-cancel").click();
+  await page.waitForFunction(() => document.body.dataset.batch === "cancelled");
+  const statuses = (await tableRows(page)).map((r) => r[1]);
+  assert.ok(statuses.includes("cancelled"), statuses.join(", "));
+  assert.match(await page.locator("#batch-status").textContent(), /^Cancelled/);
+  assert.equal(await page.locator("#batch-cancel").isDisabled(), true);
+  await page.locator("#folder").setInputFiles(resolve(dir, "rides"));
+  await page.waitForFunction(() => document.body.dataset.batch === "done", null, {
+    timeout: 120_000,
+  });
+  assert.equal((await tableRows(page)).length, expected.size);
+  assert.deepEqual(page.problems, []);
+  await page.context().close();
+});
