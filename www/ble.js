@@ -28,12 +28,42 @@ export const UUID = {
  * once connected. `filter` is what finds such a device in the chooser.
  */
 export const BLE_SOURCES = [
-  { id: "imu", name: "veloframe IMU (custom firmware, 100–200 Hz)", service: UUID.imu_service, filter: { services: [UUID.imu_service] } },
-  { id: "thingy", name: "Nordic Thingy:52 motion", service: UUID.thingy_motion_service, filter: { namePrefix: "Thingy" } },
-  { id: "csc", name: "Speed and cadence sensor (CSC)", service: UUID.csc_service, filter: { services: [UUID.csc_service] } },
-  { id: "cp", name: "Cycling power meter", service: UUID.cp_service, filter: { services: [UUID.cp_service] } },
-  { id: "ess", name: "Pressure sensor (Environmental Sensing)", service: UUID.ess_service, filter: { services: [UUID.ess_service] } },
-  { id: "thingy_pressure", name: "Thingy:52 pressure", service: UUID.thingy_env_service, filter: { namePrefix: "Thingy" } },
+  {
+    id: "imu",
+    name: "veloframe IMU (custom firmware, 100–200 Hz)",
+    service: UUID.imu_service,
+    filter: { services: [UUID.imu_service] },
+  },
+  {
+    id: "thingy",
+    name: "Nordic Thingy:52 motion",
+    service: UUID.thingy_motion_service,
+    filter: { namePrefix: "Thingy" },
+  },
+  {
+    id: "csc",
+    name: "Speed and cadence sensor (CSC)",
+    service: UUID.csc_service,
+    filter: { services: [UUID.csc_service] },
+  },
+  {
+    id: "cp",
+    name: "Cycling power meter",
+    service: UUID.cp_service,
+    filter: { services: [UUID.cp_service] },
+  },
+  {
+    id: "ess",
+    name: "Pressure sensor (Environmental Sensing)",
+    service: UUID.ess_service,
+    filter: { services: [UUID.ess_service] },
+  },
+  {
+    id: "thingy_pressure",
+    name: "Thingy:52 pressure",
+    service: UUID.thingy_env_service,
+    filter: { namePrefix: "Thingy" },
+  },
 ];
 
 /** Every service any source may use: all must be listed, or getPrimaryService throws later. */
@@ -46,7 +76,7 @@ export function requestOptions(sourceIds) {
   const seen = new Set();
   for (const s of chosen.length ? chosen : BLE_SOURCES) {
     const key = JSON.stringify(s.filter);
-    if (!seen.has(key)) filters.push(s.filter), seen.add(key);
+    if (!seen.has(key)) (filters.push(s.filter), seen.add(key));
   }
   return { filters, optionalServices: ALL_SERVICES };
 }
@@ -73,7 +103,8 @@ export function explainBluetoothError(e) {
   if (name === "NotAllowedError" || name === "SecurityError") {
     return `Bluetooth permission was denied (${msg}). Allow Bluetooth for this site in the browser's site settings and try again.`;
   }
-  if (name === "NetworkError") return `The device could not be connected (${msg}). Move closer or switch it off and on.`;
+  if (name === "NetworkError")
+    return `The device could not be connected (${msg}). Move closer or switch it off and on.`;
   if (name === "NotSupportedError") return `The device refused an operation (${msg}).`;
   return `Bluetooth error: ${name ? `${name}: ` : ""}${msg}`;
 }
@@ -88,7 +119,10 @@ const CONNECT_TIMEOUT_MS = 10_000;
  * "reconnecting", "failed", "closed"); `onLog(text, level)` messages for the page.
  */
 export class BleLink {
-  constructor(device, { sources, thingyRateHz = 100, thingyConfigBytes, onRecord, onState, onLog }) {
+  constructor(
+    device,
+    { sources, thingyRateHz = 100, thingyConfigBytes, onRecord, onState, onLog },
+  ) {
     this.device = device;
     this.sources = sources; // chosen source ids
     this.thingyRateHz = thingyRateHz;
@@ -168,7 +202,9 @@ export class BleLink {
       } else if (src.id === "thingy") {
         const config = await service.getCharacteristic(UUID.thingy_motion_config);
         const bytes = this.thingyConfigBytes(this.thingyRateHz);
-        await (config.writeValueWithResponse ? config.writeValueWithResponse(bytes) : config.writeValue(bytes));
+        await (config.writeValueWithResponse
+          ? config.writeValueWithResponse(bytes)
+          : config.writeValue(bytes));
         await this.subscribe(service, UUID.thingy_raw);
       } else if (src.id === "csc") {
         await this.subscribe(service, UUID.csc_measurement);
@@ -195,7 +231,8 @@ export class BleLink {
       err.name = "MissingServiceError";
       throw err;
     }
-    if (missing.length && this.sources.length) this.onLog(`${this.name} lacks: ${missing.join("; ")}.`, "warn");
+    if (missing.length && this.sources.length)
+      this.onLog(`${this.name} lacks: ${missing.join("; ")}.`, "warn");
     this.connections++;
     this.onState({ state: "connected", detail: this.services });
   }
@@ -217,7 +254,8 @@ export class BleLink {
 
   /** A drop the user did not ask for: keep trying with back-off (1, 2, 4 … 10 s). */
   async disconnected() {
-    for (const ch of this.subscribed) ch.removeEventListener("characteristicvaluechanged", this.listener);
+    for (const ch of this.subscribed)
+      ch.removeEventListener("characteristicvaluechanged", this.listener);
     this.subscribed = [];
     if (this.closed) {
       this.onState({ state: "closed" });
@@ -244,7 +282,10 @@ export class BleLink {
         // A GATT operation that never answers must not stall the loop.
         let timer;
         const timeout = new Promise((_, fail) => {
-          timer = setTimeout(() => fail(new Error(`no answer within ${CONNECT_TIMEOUT_MS / 1000} s`)), CONNECT_TIMEOUT_MS);
+          timer = setTimeout(
+            () => fail(new Error(`no answer within ${CONNECT_TIMEOUT_MS / 1000} s`)),
+            CONNECT_TIMEOUT_MS,
+          );
         });
         try {
           await Promise.race([this.connect(), timeout]);
@@ -255,10 +296,16 @@ export class BleLink {
           clearTimeout(timer);
         }
         this.disconnects[this.disconnects.length - 1].end_ms = performance.now();
-        this.onLog(`${this.name} reconnected after ${((performance.now() - since) / 1000).toFixed(1)} s.`, "info");
+        this.onLog(
+          `${this.name} reconnected after ${((performance.now() - since) / 1000).toFixed(1)} s.`,
+          "info",
+        );
         return;
       } catch (e) {
-        this.onLog(`Reconnecting to ${this.name} (attempt ${attempt}) failed: ${e?.message ?? e}`, "warn");
+        this.onLog(
+          `Reconnecting to ${this.name} (attempt ${attempt}) failed: ${e?.message ?? e}`,
+          "warn",
+        );
       }
       await sleep(wait);
       wait = Math.min(10_000, wait * 2);

@@ -19,7 +19,17 @@
 import * as vf from "./pkg/full.js";
 import { replayRecords } from "./replay.js";
 
-const COLUMN_NAMES = ["acc_x_mps2", "acc_y_mps2", "acc_z_mps2", "gyro_x_dps", "gyro_y_dps", "gyro_z_dps", "speed_mps", "cadence_rpm", "pressure_pa"];
+const COLUMN_NAMES = [
+  "acc_x_mps2",
+  "acc_y_mps2",
+  "acc_z_mps2",
+  "gyro_x_dps",
+  "gyro_y_dps",
+  "gyro_z_dps",
+  "speed_mps",
+  "cadence_rpm",
+  "pressure_pa",
+];
 
 const ready = vf.init();
 let session = null;
@@ -36,7 +46,13 @@ function newSession(settings, estimatorSettings) {
 function push(r) {
   try {
     if (r.k === "ble") session.push(r.uuid, r.bytes, r.t_s);
-    else if (r.k === "motion") session.pushDeviceMotion(r.t_s, Float64Array.from(r.acc), Float64Array.from(r.rot), r.interval_ms);
+    else if (r.k === "motion")
+      session.pushDeviceMotion(
+        r.t_s,
+        Float64Array.from(r.acc),
+        Float64Array.from(r.rot),
+        r.interval_ms,
+      );
     else if (r.k === "geo") session.pushGeolocationSpeed(r.t_s, r.speed_mps);
     else if (r.k === "flush") session.flush();
     else throw new Error(`unknown record kind ${r.k}`);
@@ -52,7 +68,17 @@ function update(pushed, replay) {
   const columns = session.takeColumns();
   const estimate = session.estimate();
   postMessage(
-    { type: "update", columns, status: session.status(), estimate, samples: session.sampleCount(), pushed, errors: pushErrors, lastErrors, replay },
+    {
+      type: "update",
+      columns,
+      status: session.status(),
+      estimate,
+      samples: session.sampleCount(),
+      pushed,
+      errors: pushErrors,
+      lastErrors,
+      replay,
+    },
     columns.map((c) => c.buffer),
   );
 }
@@ -70,7 +96,9 @@ function readReplay(name, bytes) {
     for (let i = 0; i < n; i++) {
       const cells = lines[i + 1].split(",");
       time[i] = Number(cells[0]);
-      COLUMN_NAMES.forEach((c, k) => (col[c][i] = cells[k + 1] === "" ? NaN : Number(cells[k + 1])));
+      COLUMN_NAMES.forEach(
+        (c, k) => (col[c][i] = cells[k + 1] === "" ? NaN : Number(cells[k + 1])),
+      );
     }
     return replayRecords(vf, time, col);
   } catch (e) {
@@ -93,11 +121,20 @@ onmessage = async ({ data: msg }) => {
         postMessage({ type: "csv", id: msg.id, samples: session.sampleCount() });
         break;
       case "csv":
-        postMessage({ type: "csv", id: msg.id, text: session.rideCsv(), samples: session.sampleCount() });
+        postMessage({
+          type: "csv",
+          id: msg.id,
+          text: session.rideCsv(),
+          samples: session.sampleCount(),
+        });
         break;
       case "calibration":
         try {
-          postMessage({ type: "calibration", id: msg.id, text: session.calibrationJson(msg.name ?? "live") });
+          postMessage({
+            type: "calibration",
+            id: msg.id,
+            text: session.calibrationJson(msg.name ?? "live"),
+          });
         } catch (e) {
           postMessage({ type: "calibration", id: msg.id, error: String(e?.message ?? e) });
         }
@@ -124,7 +161,10 @@ ready.then(
       version: vf.version(),
       kinds: vf.LiveSession.sourceKinds(),
       settings: vf.LiveSession.defaultSettings(),
-      thingyConfig: Object.fromEntries([25, 50, 100, 200].map((hz) => [hz, vf.LiveSession.thingyMotionConfig(hz)])),
+      thingyConfig: Object.fromEntries(
+        [25, 50, 100, 200].map((hz) => [hz, vf.LiveSession.thingyMotionConfig(hz)]),
+      ),
     }),
-  (e) => postMessage({ type: "error", message: `the wasm module did not load: ${e?.message ?? e}` }),
+  (e) =>
+    postMessage({ type: "error", message: `the wasm module did not load: ${e?.message ?? e}` }),
 );

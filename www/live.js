@@ -11,7 +11,18 @@ import { ScreenAwake } from "./wake-lock.js";
 import { renderReasons, renderBound } from "./reasons.js";
 
 const $ = (id) => document.getElementById(id);
-const COLUMN_NAMES = ["time_s", "acc_x_mps2", "acc_y_mps2", "acc_z_mps2", "gyro_x_dps", "gyro_y_dps", "gyro_z_dps", "speed_mps", "cadence_rpm", "pressure_pa"];
+const COLUMN_NAMES = [
+  "time_s",
+  "acc_x_mps2",
+  "acc_y_mps2",
+  "acc_z_mps2",
+  "gyro_x_dps",
+  "gyro_y_dps",
+  "gyro_z_dps",
+  "speed_mps",
+  "cadence_rpm",
+  "pressure_pa",
+];
 /** Rows kept for the plots: the longest window at 250 Hz. */
 const CAPACITY = 120 * 250 * 2;
 const SEND_INTERVAL_MS = 50;
@@ -106,8 +117,11 @@ async function ensureRecording() {
   state.epochMs = performance.timeOrigin + performance.now();
   applyWheelCircumference(); // before any record can reach the worker
   state.recording = true;
-  await state.recorder?.begin(state.epochMs).catch((e) => showError(`The recording cannot be saved: ${e.message}`));
-  if (state.recorder?.meta) state.recorder.meta.wheel_circumference_m = Number($("wheel-circumference").value);
+  await state.recorder
+    ?.begin(state.epochMs)
+    .catch((e) => showError(`The recording cannot be saved: ${e.message}`));
+  if (state.recorder?.meta)
+    state.recorder.meta.wheel_circumference_m = Number($("wheel-circumference").value);
   enableRecordingButtons();
 }
 
@@ -158,7 +172,8 @@ function flushOutbox() {
 function startWorker() {
   state.worker = new Worker(new URL("./live-worker.js", import.meta.url), { type: "module" });
   state.worker.onmessage = ({ data }) => onWorkerMessage(data);
-  state.worker.onerror = (e) => showError(`The live worker stopped: ${e.message ?? "unknown error"}`);
+  state.worker.onerror = (e) =>
+    showError(`The live worker stopped: ${e.message ?? "unknown error"}`);
 }
 
 function onWorkerMessage(msg) {
@@ -256,7 +271,8 @@ const awake = new ScreenAwake((on, problem) => {
 
 /** Keeps the screen on while any source records; lets it sleep when none does. */
 function updateWakeLock() {
-  const active = state.replaying || state.phoneStops.length > 0 || state.links.some((l) => !l.closed);
+  const active =
+    state.replaying || state.phoneStops.length > 0 || state.links.some((l) => !l.closed);
   if (active && state.recording && !awake.wanted) {
     state.wakeLockRequests++;
     awake.request();
@@ -274,7 +290,10 @@ function dl(name, value) {
 let devicesShown = "";
 function renderDevices() {
   // Rebuilt only when something changed, so a button is not replaced under the pointer.
-  const signature = JSON.stringify([state.links.map((l) => [l.name, l.uiState, l.services, l.closed]), state.phoneStops.length]);
+  const signature = JSON.stringify([
+    state.links.map((l) => [l.name, l.uiState, l.services, l.closed]),
+    state.phoneStops.length,
+  ]);
   if (signature === devicesShown) return;
   devicesShown = signature;
   const items = [];
@@ -308,9 +327,20 @@ function renderTables() {
   if (!s) return;
   const rows = s.sources.map((src) => {
     const tr = document.createElement("tr");
-    const rejected = Object.entries(src.rejected_reasons).map(([k, v]) => `${k} ${v}`).join(", ");
-    const flags = Object.entries(src.flagged).map(([k, v]) => `${k} ${v}`).join(", ");
-    const cells = [src.source, src.rate_hz == null ? "–" : `${src.rate_hz.toFixed(1)} Hz`, src.received, src.decoded, `${src.rejected}${rejected ? ` (${rejected})` : ""}`, flags || "–"];
+    const rejected = Object.entries(src.rejected_reasons)
+      .map(([k, v]) => `${k} ${v}`)
+      .join(", ");
+    const flags = Object.entries(src.flagged)
+      .map(([k, v]) => `${k} ${v}`)
+      .join(", ");
+    const cells = [
+      src.source,
+      src.rate_hz == null ? "–" : `${src.rate_hz.toFixed(1)} Hz`,
+      src.received,
+      src.decoded,
+      `${src.rejected}${rejected ? ` (${rejected})` : ""}`,
+      flags || "–",
+    ];
     for (const c of cells) {
       const td = document.createElement("td");
       td.textContent = String(c);
@@ -330,8 +360,16 @@ function renderTables() {
     ...(s.last_power_w == null ? [] : dl("power", `${s.last_power_w} W`)),
   );
   const gaps = [
-    ...s.gaps.map((g) => ({ start_s: g.start_s, end_s: g.end_s, text: `${g.source}: ${g.reason}${g.missing_samples == null ? "" : `, ${g.missing_samples} samples missing`}` })),
-    ...state.disconnects.map((d) => ({ start_s: d.start_s, end_s: d.end_s, text: `${d.device} disconnected${d.end_s == null ? " (reconnecting…)" : ""}` })),
+    ...s.gaps.map((g) => ({
+      start_s: g.start_s,
+      end_s: g.end_s,
+      text: `${g.source}: ${g.reason}${g.missing_samples == null ? "" : `, ${g.missing_samples} samples missing`}`,
+    })),
+    ...state.disconnects.map((d) => ({
+      start_s: d.start_s,
+      end_s: d.end_s,
+      text: `${d.device} disconnected${d.end_s == null ? " (reconnecting…)" : ""}`,
+    })),
   ].sort((a, b) => a.start_s - b.start_s);
   $("gaps").replaceChildren(
     ...gaps.map((g) => {
@@ -340,7 +378,8 @@ function renderTables() {
       return li;
     }),
   );
-  if (!gaps.length) $("gaps").replaceChildren(Object.assign(document.createElement("li"), { textContent: "none" }));
+  if (!gaps.length)
+    $("gaps").replaceChildren(Object.assign(document.createElement("li"), { textContent: "none" }));
 }
 
 function renderEstimate() {
@@ -354,23 +393,68 @@ function renderEstimate() {
   renderReasons($("estimate-reasons"), e);
   renderBound($("estimate-bound"), e);
   const facts = [];
-  if (e.roll_pitch_yaw_deg) facts.push(...dl("roll, pitch, yaw", e.roll_pitch_yaw_deg.map((v) => `${v.toFixed(1)}°`).join(", ")));
-  if (e.orientation_uncertainty_deg != null) facts.push(...dl("uncertainty", `±${e.orientation_uncertainty_deg.toFixed(1)}°`));
+  if (e.roll_pitch_yaw_deg)
+    facts.push(
+      ...dl("roll, pitch, yaw", e.roll_pitch_yaw_deg.map((v) => `${v.toFixed(1)}°`).join(", ")),
+    );
+  if (e.orientation_uncertainty_deg != null)
+    facts.push(...dl("uncertainty", `±${e.orientation_uncertainty_deg.toFixed(1)}°`));
   if (e.acc_bias_sf_mps2) {
     const known = e.acc_bias_known ?? [true, true, true];
-    facts.push(...dl("accelerometer bias x, y, z", e.acc_bias_sf_mps2.map((v, k) => (known[k] ? `${((v / 9.80665) * 1000).toFixed(0)} mg` : "not yet known")).join(", ")));
+    facts.push(
+      ...dl(
+        "accelerometer bias x, y, z",
+        e.acc_bias_sf_mps2
+          .map((v, k) => (known[k] ? `${((v / 9.80665) * 1000).toFixed(0)} mg` : "not yet known"))
+          .join(", "),
+      ),
+    );
   }
-  if (e.time_to_orientation_s != null) facts.push(...dl("mounting found after", fmtTime(e.time_to_orientation_s)));
-  if (e.events) facts.push(...dl("events", Object.entries(e.events).map(([k, v]) => `${k} ${typeof v === "object" ? JSON.stringify(v) : v}`).join(", ")));
+  if (e.time_to_orientation_s != null)
+    facts.push(...dl("mounting found after", fmtTime(e.time_to_orientation_s)));
+  if (e.events)
+    facts.push(
+      ...dl(
+        "events",
+        Object.entries(e.events)
+          .map(([k, v]) => `${k} ${typeof v === "object" ? JSON.stringify(v) : v}`)
+          .join(", "),
+      ),
+    );
   $("estimate-facts").replaceChildren(...facts);
 }
 
 // -------------------------------------------------------------------- plots
 const PLOTS = [
-  { id: "acc", title: "Accelerometer, sensor frame", unit: "m/s²", series: ["acc x", "acc y", "acc z"], cols: [1, 2, 3] },
-  { id: "gyro", title: "Gyroscope, sensor frame", unit: "°/s", series: ["gyro x", "gyro y", "gyro z"], cols: [4, 5, 6] },
-  { id: "speed", title: "Speed and cadence", unit: "km/h · rpm", series: ["speed km/h", "cadence rpm"], cols: [7, 8], sparse: true },
-  { id: "mounting", title: "Mounting estimate (roll, pitch, yaw)", unit: "°", series: ["roll", "pitch", "yaw"], history: true },
+  {
+    id: "acc",
+    title: "Accelerometer, sensor frame",
+    unit: "m/s²",
+    series: ["acc x", "acc y", "acc z"],
+    cols: [1, 2, 3],
+  },
+  {
+    id: "gyro",
+    title: "Gyroscope, sensor frame",
+    unit: "°/s",
+    series: ["gyro x", "gyro y", "gyro z"],
+    cols: [4, 5, 6],
+  },
+  {
+    id: "speed",
+    title: "Speed and cadence",
+    unit: "km/h · rpm",
+    series: ["speed km/h", "cadence rpm"],
+    cols: [7, 8],
+    sparse: true,
+  },
+  {
+    id: "mounting",
+    title: "Mounting estimate (roll, pitch, yaw)",
+    unit: "°",
+    series: ["roll", "pitch", "yaw"],
+    history: true,
+  },
 ];
 const plots = new Map();
 
@@ -413,13 +497,28 @@ function buildPlots() {
     root.append(fig);
     const series = [{ label: "time", value: (u, v) => fmtTime(v) }];
     p.series.forEach((label, i) =>
-      series.push({ label, stroke: p.id === "speed" ? ["#1f77b4", "#ff7f0e"][i] : COLORS[i], width: 1.2, spanGaps: !!p.sparse, ...(p.id === "speed" && i === 1 ? { scale: "rpm" } : {}) }),
+      series.push({
+        label,
+        stroke: p.id === "speed" ? ["#1f77b4", "#ff7f0e"][i] : COLORS[i],
+        width: 1.2,
+        spanGaps: !!p.sparse,
+        ...(p.id === "speed" && i === 1 ? { scale: "rpm" } : {}),
+      }),
     );
     const axes = [{ values: (u, vals) => vals.map(fmtTime) }, { size: 54 }];
     if (p.id === "speed") axes.push({ side: 1, scale: "rpm", size: 44, grid: { show: false } });
     const width = Math.max(280, Math.floor(holder.getBoundingClientRect().width) || 600);
     const u = new uPlot(
-      { width, height: 170, scales: { x: { time: false } }, series, axes, legend: { live: false }, plugins: [gapPlugin], cursor: { drag: { x: false, y: false } } },
+      {
+        width,
+        height: 170,
+        scales: { x: { time: false } },
+        series,
+        axes,
+        legend: { live: false },
+        plugins: [gapPlugin],
+        cursor: { drag: { x: false, y: false } },
+      },
       [[], ...p.series.map(() => [])],
       holder,
     );
@@ -476,7 +575,10 @@ function redraw() {
   renderEstimate();
   renderDevices();
   const s = state.status;
-  if (state.recording && s) setStatus(`Recording: ${state.samples} rows${s.row_source ? ` from ${s.row_source}` : ""}${s.imu_sample_rate_hz ? ` at ${s.imu_sample_rate_hz.toFixed(0)} Hz` : ""}.`);
+  if (state.recording && s)
+    setStatus(
+      `Recording: ${state.samples} rows${s.row_source ? ` from ${s.row_source}` : ""}${s.imu_sample_rate_hz ? ` at ${s.imu_sample_rate_hz.toFixed(0)} Hz` : ""}.`,
+    );
 }
 
 function frame() {
@@ -516,7 +618,11 @@ async function connectBluetooth() {
   link.onState = ({ state: s, detail }) => {
     link.uiState = s;
     if (s === "disconnected") {
-      state.disconnects.push({ device: link.name, start_s: rideTime(performance.now()), end_s: null });
+      state.disconnects.push({
+        device: link.name,
+        start_s: rideTime(performance.now()),
+        end_s: null,
+      });
       note(`${link.name} disconnected; reconnecting.`, "warn");
     }
     if (s === "connected") {
@@ -623,7 +729,9 @@ async function replayFile() {
     // The file's own wheel circumference (from its speeds), so its speeds come back as they are.
     $("wheel-circumference").value = got.circumference_m.toFixed(3);
     applyWheelCircumference(got.circumference_m);
-    note(`Replaying ${file.name}: ${got.records.length} notifications, ${fmtTime(got.duration_s)}, wheel ${got.circumference_m.toFixed(3)} m.`);
+    note(
+      `Replaying ${file.name}: ${got.records.length} notifications, ${fmtTime(got.duration_s)}, wheel ${got.circumference_m.toFixed(3)} m.`,
+    );
     updateWakeLock();
     await playRecords(got.records, $("replay-speed").value);
     addRecord({ k: "flush", t_s: got.records[got.records.length - 1]?.t_s ?? 0 });
@@ -656,7 +764,8 @@ async function playRecords(records, speed) {
   let i = 0;
   while (i < records.length) {
     const due = ((performance.now() - wall0) / 1000) * factor;
-    while (i < records.length && records[i].t_s <= due) addRecord({ ...records[i], t_s: records[i++].t_s + t0 });
+    while (i < records.length && records[i].t_s <= due)
+      addRecord({ ...records[i], t_s: records[i++].t_s + t0 });
     await new Promise((ok) => setTimeout(ok, SEND_INTERVAL_MS));
   }
 }
@@ -674,7 +783,10 @@ async function exportCalibration() {
     return;
   }
   showError(null);
-  save(new Blob([got.text], { type: "application/json" }), `veloframe-live-${startedStamp()}.calibration.json`);
+  save(
+    new Blob([got.text], { type: "application/json" }),
+    `veloframe-live-${startedStamp()}.calibration.json`,
+  );
   note("Exported the calibration (veloframe.calibration/1).");
 }
 
@@ -736,7 +848,11 @@ async function downloadStored() {
 }
 
 async function discard({ ask: asking = true } = {}) {
-  if (asking && !confirm("Discard the recording? The rows received so far will be deleted from this device.")) return;
+  if (
+    asking &&
+    !confirm("Discard the recording? The rows received so far will be deleted from this device.")
+  )
+    return;
   for (const l of state.links) await l.close();
   state.links = [];
   if (state.phoneStops.length) stopPhone();
@@ -779,9 +895,13 @@ async function main() {
     $("ble-unavailable").textContent = reason;
     $("connect").disabled = true;
   } else {
-    navigator.bluetooth.getAvailability?.().then((ok) => {
-      if (!ok) note("The Bluetooth adapter is off or missing (getAvailability() is false).", "warn");
-    }, () => {});
+    navigator.bluetooth.getAvailability?.().then(
+      (ok) => {
+        if (!ok)
+          note("The Bluetooth adapter is off or missing (getAvailability() is false).", "warn");
+      },
+      () => {},
+    );
   }
   const motionReason = motionUnavailableReason();
   if (motionReason) note(motionReason, "warn");
@@ -792,7 +912,8 @@ async function main() {
     if (meta) {
       state.stored = meta;
       $("resume").hidden = false;
-      $("resume-text").textContent = `Started ${new Date(meta.started_epoch_ms).toLocaleString()}, last saved ${new Date(meta.updated_epoch_ms).toLocaleString()}: ${meta.records} records. Resume it (new data are added to it), download it, or discard it.`;
+      $("resume-text").textContent =
+        `Started ${new Date(meta.started_epoch_ms).toLocaleString()}, last saved ${new Date(meta.updated_epoch_ms).toLocaleString()}: ${meta.records} records. Resume it (new data are added to it), download it, or discard it.`;
     }
   } catch (e) {
     note(e.message, "warn");
@@ -816,13 +937,19 @@ async function main() {
     flushOutbox();
   }, SEND_INTERVAL_MS);
   registerServiceWorker();
-  setInterval(() => state.recorder?.flush().catch((e) => showError(`Saving failed: ${e.message}`)), SAVE_INTERVAL_MS);
+  setInterval(
+    () => state.recorder?.flush().catch((e) => showError(`Saving failed: ${e.message}`)),
+    SAVE_INTERVAL_MS,
+  );
   const save = () => {
     flushOutbox();
     state.recorder?.flush().catch(() => {});
   };
   addEventListener("pagehide", save);
-  document.addEventListener("visibilitychange", () => document.visibilityState === "hidden" && save());
+  document.addEventListener(
+    "visibilitychange",
+    () => document.visibilityState === "hidden" && save(),
+  );
   requestAnimationFrame(frame);
   renderDevices();
 }
@@ -837,7 +964,8 @@ function registerServiceWorker() {
       ? navigator.serviceWorker.register(`sw.js?v=${encodeURIComponent(state.version)}`).then(
           (reg) => {
             state.swVersion = state.version;
-            if (reg.waiting) note("An update is ready: it takes effect the next time the page starts.");
+            if (reg.waiting)
+              note("An update is ready: it takes effect the next time the page starts.");
           },
           (e) => note(`Offline use is not available: ${e.message}`, "warn"),
         )

@@ -175,13 +175,18 @@ function showError(text) {
   el.textContent = text ?? "";
 }
 
-const PHASES = { simulating: "Simulating the demo ride", reading: "Reading the file", estimating: "Estimating the mounting" };
+const PHASES = {
+  simulating: "Simulating the demo ride",
+  reading: "Reading the file",
+  estimating: "Estimating the mounting",
+};
 function showProgress({ phase, done, total, unit }) {
   const bar = $("progress");
   if (total > 0) {
     bar.max = total;
     bar.value = done;
-    const of = unit === "bytes" ? `${(total / 1e6).toFixed(1)} MB` : `${total.toLocaleString("en")} samples`;
+    const of =
+      unit === "bytes" ? `${(total / 1e6).toFixed(1)} MB` : `${total.toLocaleString("en")} samples`;
     setStatus(`${PHASES[phase] ?? phase}: ${Math.round((100 * done) / total)} % of ${of}`);
   } else {
     bar.removeAttribute("value");
@@ -205,7 +210,11 @@ async function analyse(type, payload, transfer, label) {
   const started = performance.now();
   try {
     // The result card first (plots: false), then the plot columns, so the card shows sooner.
-    const result = await request(type, { ...payload, settings: readSettings(), plots: false }, transfer);
+    const result = await request(
+      type,
+      { ...payload, settings: readSettings(), plots: false },
+      transfer,
+    );
     state.result = result;
     const t0 = state.dropT0 ?? started;
     renderCard(result);
@@ -265,7 +274,8 @@ function openRide(ride, t0 = performance.now()) {
   state.dropT0 = t0;
   const files = ride.files.map((f) => ({ name: f.path, bytes: f.file }));
   const names = ride.files.map((f) => f.path);
-  const label = names.length === 1 ? `“${names[0]}”` : `${names.length} files (${names.join(", ")})`;
+  const label =
+    names.length === 1 ? `“${names[0]}”` : `${names.length} files (${names.join(", ")})`;
   return analyse("files", { files }, [], label);
 }
 
@@ -371,7 +381,8 @@ function summaryRows(r) {
 }
 
 /** After the next two animation frames: what was rendered is on screen. */
-const nextFrames = () => new Promise((ok) => requestAnimationFrame(() => requestAnimationFrame(ok)));
+const nextFrames = () =>
+  new Promise((ok) => requestAnimationFrame(() => requestAnimationFrame(ok)));
 
 /** The result card, the truth and the 3D view: everything the estimate alone gives. */
 function renderCard(r) {
@@ -417,8 +428,18 @@ function renderCard(r) {
  * and the spectrum. */
 async function renderData(r) {
   const t = performance.now();
-  const msg = await request("plots", { x0: r.range[0], x1: r.range[1], buckets: PLOT_BUCKETS, details: true });
-  Object.assign(r, { plots: msg.plots, events: msg.events, history: msg.history, convergence: msg.convergence });
+  const msg = await request("plots", {
+    x0: r.range[0],
+    x1: r.range[1],
+    buckets: PLOT_BUCKETS,
+    details: true,
+  });
+  Object.assign(r, {
+    plots: msg.plots,
+    events: msg.events,
+    history: msg.history,
+    convergence: msg.convergence,
+  });
   r.timings.plots_ms = performance.now() - t;
   plots.show({
     plots: r.plots,
@@ -662,7 +683,8 @@ for (const t of ["dragleave", "drop"])
   });
 document.addEventListener("drop", (e) => {
   const t0 = performance.now();
-  if (e.dataTransfer?.files?.length) filesFromDrop(e.dataTransfer).then((files) => loadDropped(files, t0));
+  if (e.dataTransfer?.files?.length)
+    filesFromDrop(e.dataTransfer).then((files) => loadDropped(files, t0));
 });
 $("demo-form").addEventListener("submit", (e) => {
   e.preventDefault();

@@ -8,8 +8,10 @@
 
 /** Why the phone's motion sensors cannot be used here, or null. */
 export function motionUnavailableReason() {
-  if (typeof DeviceMotionEvent === "undefined") return "This browser has no DeviceMotionEvent (no motion sensors).";
-  if (!globalThis.isSecureContext) return "Motion sensors need a secure context (https:// or http://localhost).";
+  if (typeof DeviceMotionEvent === "undefined")
+    return "This browser has no DeviceMotionEvent (no motion sensors).";
+  if (!globalThis.isSecureContext)
+    return "Motion sensors need a secure context (https:// or http://localhost).";
   return null;
 }
 
@@ -26,9 +28,14 @@ export async function startMotion(onRecord) {
     try {
       answer = await DeviceMotionEvent.requestPermission();
     } catch (e) {
-      throw new Error(`Motion sensor permission could not be asked (${e?.message ?? e}); tap the button again.`);
+      throw new Error(
+        `Motion sensor permission could not be asked (${e?.message ?? e}); tap the button again.`,
+      );
     }
-    if (answer !== "granted") throw new Error(`Motion sensor permission was ${answer}: allow Motion & Orientation access for this site.`);
+    if (answer !== "granted")
+      throw new Error(
+        `Motion sensor permission was ${answer}: allow Motion & Orientation access for this site.`,
+      );
   }
   const num = (v) => (typeof v === "number" && Number.isFinite(v) ? v : NaN);
   const handler = (e) => {
@@ -49,7 +56,8 @@ export async function startMotion(onRecord) {
 /** Why Geolocation cannot be used here, or null. */
 export function geolocationUnavailableReason() {
   if (!navigator.geolocation) return "This browser has no Geolocation.";
-  if (!globalThis.isSecureContext) return "Geolocation needs a secure context (https:// or http://localhost).";
+  if (!globalThis.isSecureContext)
+    return "Geolocation needs a secure context (https:// or http://localhost).";
   return null;
 }
 
@@ -67,7 +75,12 @@ export function startGeolocation(onRecord, onError) {
       onRecord({ k: "geo", t_ms: performance.now(), speed_mps: speed });
     },
     (err) => {
-      const why = err.code === 1 ? "permission was denied" : err.code === 2 ? "the position is unavailable" : "it timed out";
+      const why =
+        err.code === 1
+          ? "permission was denied"
+          : err.code === 2
+            ? "the position is unavailable"
+            : "it timed out";
       onError?.(`Geolocation: ${why} (${err.message}).`);
     },
     { enableHighAccuracy: true, maximumAge: 0, timeout: 30_000 },

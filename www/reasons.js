@@ -32,13 +32,18 @@ function reasonItem(message, d) {
     // Bounds shrink towards their target: progress is need / have; counts grow: have / need.
     const shrinking = d.code === "orientation_bound" || d.code === "bias_bound";
     bar.max = 1;
-    bar.value = Math.max(0, Math.min(1, shrinking ? d.need / Math.max(d.have, 1e-12) : d.have / d.need));
+    bar.value = Math.max(
+      0,
+      Math.min(1, shrinking ? d.need / Math.max(d.have, 1e-12) : d.have / d.need),
+    );
     const unit = d.unit ? ` ${d.unit}` : "";
     const label = `${fmt(d.have)} of ${fmt(d.need)}${unit}`;
     bar.setAttribute("aria-label", `${message}: ${label}`);
     bar.textContent = label;
     const small = document.createElement("small");
-    small.textContent = shrinking ? ` now ${fmt(d.have)}${unit}, needed ${fmt(d.need)}${unit}` : ` ${label}`;
+    small.textContent = shrinking
+      ? ` now ${fmt(d.have)}${unit}, needed ${fmt(d.need)}${unit}`
+      : ` ${label}`;
     li.append(bar, small);
   }
   return li;
@@ -58,6 +63,8 @@ export function renderBound(el, e) {
   const bound = e.orientation_bound_95_deg;
   el.hidden = typeof bound !== "number";
   if (typeof bound !== "number") return;
-  const bias = Array.isArray(e.acc_bias_bound_95_mps2) ? Math.max(...e.acc_bias_bound_95_mps2) / 9.80665 : null;
+  const bias = Array.isArray(e.acc_bias_bound_95_mps2)
+    ? Math.max(...e.acc_bias_bound_95_mps2) / 9.80665
+    : null;
   el.textContent = `Mounting within ${bound.toFixed(1)}° (95 %)${bias == null ? "" : `, accelerometer bias within ${(bias * 1000).toFixed(0)} mg`}.`;
 }

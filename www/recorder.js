@@ -29,12 +29,14 @@ function done(tx) {
 export class Recorder {
   /** Opens (and creates) the database. Rejects with a readable Error where IndexedDB is missing. */
   static async open() {
-    if (!globalThis.indexedDB) throw new Error("This browser has no IndexedDB: the recording is kept in memory only.");
+    if (!globalThis.indexedDB)
+      throw new Error("This browser has no IndexedDB: the recording is kept in memory only.");
     const open = indexedDB.open(DB_NAME, DB_VERSION);
     open.onupgradeneeded = () => {
       const db = open.result;
       if (!db.objectStoreNames.contains("meta")) db.createObjectStore("meta");
-      if (!db.objectStoreNames.contains("chunks")) db.createObjectStore("chunks", { autoIncrement: true });
+      if (!db.objectStoreNames.contains("chunks"))
+        db.createObjectStore("chunks", { autoIncrement: true });
     };
     const db = await req(open);
     return new Recorder(db);
@@ -55,7 +57,13 @@ export class Recorder {
 
   /** Starts a new recording (the old one must have been discarded or resumed). */
   async begin(startedEpochMs) {
-    this.meta = { started_epoch_ms: startedEpochMs, updated_epoch_ms: Date.now(), records: 0, chunks: 0, notes: [] };
+    this.meta = {
+      started_epoch_ms: startedEpochMs,
+      updated_epoch_ms: Date.now(),
+      records: 0,
+      chunks: 0,
+      notes: [],
+    };
     const tx = this.db.transaction("meta", "readwrite");
     tx.objectStore("meta").put(this.meta, "current");
     await done(tx);

@@ -58,7 +58,8 @@ export function replayRecords(vf, time, col) {
     const end = Math.min(n, i + SAMPLES_PER_FRAME);
     const counts = new Int16Array((end - i) * 6);
     for (let r = i; r < end; r++) {
-      for (let k = 0; k < 6; k++) counts[(r - i) * 6 + k] = clamp(col[imu[k]][r] * (k < 3 ? accScale : gyroScale));
+      for (let k = 0; k < 6; k++)
+        counts[(r - i) * 6 + k] = clamp(col[imu[k]][r] * (k < 3 ? accScale : gyroScale));
     }
     const stamp = Math.round((time[i] - t0) * 1e6) >>> 0;
     const bytes = vf.LiveSession.encodeImuFrame(i % 65536, stamp, counts);
@@ -67,7 +68,11 @@ export function replayRecords(vf, time, col) {
     records.push({ k: "ble", uuid: IMU_FRAMES_UUID, t_s, bytes: [...bytes] });
   }
   while (s < sensors.length) records.push(sensors[s++]);
-  return { records, circumference_m: circumferenceM(time, col.speed_mps), duration_s: time[n - 1] - t0 };
+  return {
+    records,
+    circumference_m: circumferenceM(time, col.speed_mps),
+    duration_s: time[n - 1] - t0,
+  };
 }
 
 /**
@@ -87,8 +92,8 @@ function csc(time, col) {
   const ticks = (/** @type {number} */ t) => Math.round(t * 1024) % 65536;
   for (let i = 0; i < time.length; i++) {
     const t = time[i] - t0;
-    if (col.speed_mps[i] > 0) (revolutions = (revolutions + 1) >>> 0), (wheelEvent = t);
-    if (col.cadence_rpm[i] > 0) (crank = (crank + 1) % 65536), (crankEvent = t);
+    if (col.speed_mps[i] > 0) ((revolutions = (revolutions + 1) >>> 0), (wheelEvent = t));
+    if (col.cadence_rpm[i] > 0) ((crank = (crank + 1) % 65536), (crankEvent = t));
     if (Number.isFinite(col.pressure_pa[i])) pressure = col.pressure_pa[i];
     if (t < next) continue;
     next += 1;
@@ -102,7 +107,12 @@ function csc(time, col) {
     if (Number.isFinite(pressure)) {
       const p = new DataView(new ArrayBuffer(4));
       p.setUint32(0, Math.round(pressure * 10), true);
-      out.push({ k: "ble", uuid: PRESSURE_UUID, t_s: t + 0.0007, bytes: [...new Uint8Array(p.buffer)] });
+      out.push({
+        k: "ble",
+        uuid: PRESSURE_UUID,
+        t_s: t + 0.0007,
+        bytes: [...new Uint8Array(p.buffer)],
+      });
     }
   }
   return out;

@@ -29,13 +29,23 @@ const FILES = [
 ];
 
 self.addEventListener("install", (/** @type {any} */ event) => {
-  event.waitUntil(caches.open(CACHE).then((c) => c.addAll(FILES.map((f) => new Request(f, { cache: "reload" })))));
+  event.waitUntil(
+    caches.open(CACHE).then((c) => c.addAll(FILES.map((f) => new Request(f, { cache: "reload" })))),
+  );
 });
 
 self.addEventListener("activate", (/** @type {any} */ event) => {
   // Old versions' caches go once this version is the active one.
   event.waitUntil(
-    caches.keys().then((keys) => Promise.all(keys.filter((k) => k.startsWith("veloframe-live-") && k !== CACHE).map((k) => caches.delete(k)))),
+    caches
+      .keys()
+      .then((keys) =>
+        Promise.all(
+          keys
+            .filter((k) => k.startsWith("veloframe-live-") && k !== CACHE)
+            .map((k) => caches.delete(k)),
+        ),
+      ),
   );
 });
 

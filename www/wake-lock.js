@@ -16,7 +16,10 @@ export class ScreenAwake {
 
   /** Whether the browser has the API. */
   static supported() {
-    return "wakeLock" in navigator && typeof (/** @type {any} */ (navigator).wakeLock?.request) === "function";
+    return (
+      "wakeLock" in navigator &&
+      typeof (/** @type {any} */ (navigator).wakeLock?.request) === "function"
+    );
   }
 
   /** Keeps the screen on (or says why it cannot). */

@@ -81,12 +81,23 @@ function summarise(id, settings, started, timings) {
   const result = session.estimate();
   session.free();
   session = null;
-  postMessage({ id, type: "result", info, estimate: result, elapsed_ms: performance.now() - started, timings });
+  postMessage({
+    id,
+    type: "result",
+    info,
+    estimate: result,
+    elapsed_ms: performance.now() - started,
+    timings,
+  });
 }
 
 /** What the plots and the event table need beyond the estimate (large for a long ride). */
 function details() {
-  return { events: session.events(), history: session.history(), convergence: session.convergence() };
+  return {
+    events: session.events(),
+    history: session.history(),
+    convergence: session.convergence(),
+  };
 }
 
 function analyse(id, settings, started, timings = {}, withPlots = true) {
@@ -171,7 +182,13 @@ onmessage = async ({ data: msg }) => {
         session?.free();
         const t = performance.now();
         session = Session.simulate(msg.scenario, BigInt(msg.seed), msg.duration_s);
-        analyse(msg.id, msg.settings, started, { simulate_ms: performance.now() - t }, msg.plots !== false);
+        analyse(
+          msg.id,
+          msg.settings,
+          started,
+          { simulate_ms: performance.now() - t },
+          msg.plots !== false,
+        );
         break;
       }
       case "files": {
@@ -194,7 +211,10 @@ onmessage = async ({ data: msg }) => {
         finishOnce();
         const { out, transfer } = plotData(msg.x0, msg.x1, msg.buckets);
         const more = msg.details ? details() : {};
-        postMessage({ id: msg.id, type: "plots", plots: out, x0: msg.x0, x1: msg.x1, ...more }, transfer);
+        postMessage(
+          { id: msg.id, type: "plots", plots: out, x0: msg.x0, x1: msg.x1, ...more },
+          transfer,
+        );
         break;
       }
       case "spectrum": {

@@ -128,14 +128,16 @@ export class CpuMeter {
     }
     const parent = new Map(pids.map((p) => [p, procStat(`/proc/${p}/stat`)?.ppid]));
     const mine = (pid) => {
-      for (let p = parent.get(pid), n = 0; p && n < 32; p = parent.get(p), n++) if (p === String(process.pid)) return true;
+      for (let p = parent.get(pid), n = 0; p && n < 32; p = parent.get(p), n++)
+        if (p === String(process.pid)) return true;
       return false;
     };
     for (const pid of pids.filter(mine)) {
       let type = "browser";
       let tids = [];
       try {
-        type = /--type=([\w-]+)/.exec(readFileSync(`/proc/${pid}/cmdline`, "utf8"))?.[1] ?? "browser";
+        type =
+          /--type=([\w-]+)/.exec(readFileSync(`/proc/${pid}/cmdline`, "utf8"))?.[1] ?? "browser";
         tids = readdirSync(`/proc/${pid}/task`);
       } catch {
         continue;
@@ -163,7 +165,10 @@ export class CpuMeter {
       total += d;
       by.set(t.key, (by.get(t.key) ?? 0) + d);
     }
-    const parts = [...by].filter(([, s]) => s >= 0.01).sort((a, b) => b[1] - a[1]).slice(0, top);
+    const parts = [...by]
+      .filter(([, s]) => s >= 0.01)
+      .sort((a, b) => b[1] - a[1])
+      .slice(0, top);
     return `browser CPU ${total.toFixed(2)} s: ${parts.map(([k, s]) => `${k} ${s.toFixed(2)}`).join(", ")}`;
   }
 }

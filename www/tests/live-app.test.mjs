@@ -9,7 +9,15 @@ import { readFileSync, mkdtempSync, rmSync } from "node:fs";
 import { tmpdir } from "node:os";
 import { join, resolve } from "node:path";
 import { chromium } from "playwright-core";
-import { sharedBrowserAndWasm, newPage, openLive, geodesicDeg, ARTIFACTS, CHROMIUM, ARGS } from "./live/harness.mjs";
+import {
+  sharedBrowserAndWasm,
+  newPage,
+  openLive,
+  geodesicDeg,
+  ARTIFACTS,
+  CHROMIUM,
+  ARGS,
+} from "./live/harness.mjs";
 import { installMockBluetooth } from "./live/mock-bluetooth.mjs";
 
 const shared = sharedBrowserAndWasm();
@@ -53,15 +61,31 @@ function stubWakeLock() {
 }
 
 async function replay(page, name, csv, speed = "max") {
-  await page.locator("#replay-file").setInputFiles({ name, mimeType: "text/csv", buffer: Buffer.from(csv) });
-  const options = await page.locator("#replay-speed option").evaluateAll((os) => os.map((o) => o.value));
+  await page
+    .locator("#replay-file")
+    .setInputFiles({ name, mimeType: "text/csv", buffer: Buffer.from(csv) });
+  const options = await page
+    .locator("#replay-speed option")
+    .evaluateAll((os) => os.map((o) => o.value));
   assert.equal(options[options.length - 1], "max", "the last speed is the fastest");
   await page.locator("#replay-speed").selectOption(speed);
   await page.locator("#replay-start").click();
-  await page.waitForFunction(() => document.querySelector("#replay-start").disabled, null, { timeout: 5_000 }).catch(() => {});
-  const wasDisabled = await page.evaluate(() => window.veloframeLive.replaying || document.querySelector("#replay-start").disabled);
-  await page.waitForFunction(() => !document.querySelector("#replay-start").disabled && !window.veloframeLive.replaying, null, { timeout: 120_000 });
-  await page.waitForFunction(() => window.veloframeLive.status?.samples_held === 0, null, { timeout: 20_000 });
+  await page
+    .waitForFunction(() => document.querySelector("#replay-start").disabled, null, {
+      timeout: 5_000,
+    })
+    .catch(() => {});
+  const wasDisabled = await page.evaluate(
+    () => window.veloframeLive.replaying || document.querySelector("#replay-start").disabled,
+  );
+  await page.waitForFunction(
+    () => !document.querySelector("#replay-start").disabled && !window.veloframeLive.replaying,
+    null,
+    { timeout: 120_000 },
+  );
+  await page.waitForFunction(() => window.veloframeLive.status?.samples_held === 0, null, {
+    timeout: 20_000,
+  });
   return wasDisabled;
 }
 
@@ -76,7 +100,9 @@ test("a ride file replayed as live at full speed gives the file's result, and it
   const e = await page.evaluate(() => window.veloframeLive.estimate);
   assert.ok(e?.rotation_sf_to_bf, `no mounting after the replay: ${e?.reasons?.join("; ")}`);
   const apart = geodesicDeg(e.rotation_sf_to_bf, file.rotation_sf_to_bf);
-  t.diagnostic(`replay of a 600 s ride at full speed: ${wallS.toFixed(1)} s wall time; ${apart.toFixed(2)}° from the file's result (live ${e.status}, ${e.events.braking_accepted} brakings; file ${file.status}, ${file.events.braking_accepted} brakings)`);
+  t.diagnostic(
+    `replay of a 600 s ride at full speed: ${wallS.toFixed(1)} s wall time; ${apart.toFixed(2)}° from the file's result (live ${e.status}, ${e.events.braking_accepted} brakings; file ${file.status}, ${file.events.braking_accepted} brakings)`,
+  );
   assert.ok(apart < REPLAY_VS_FILE_DEG, `replay ${apart.toFixed(2)}° from the file's result`);
   const rows = await page.evaluate(() => window.veloframeLive.samples);
   assert.equal(rows, csv.trim().split("\n").length - 1, "one row per file row");
@@ -85,7 +111,10 @@ test("a ride file replayed as live at full speed gives the file's result, and it
   assert.ok(wake.requests >= 1, JSON.stringify(wake));
   assert.equal(wake.held, 0, `wake lock still held after the replay: ${JSON.stringify(wake)}`);
   // Export calibration: the dashboard's veloframe.calibration/1 JSON.
-  const [dl] = await Promise.all([page.waitForEvent("download"), page.locator("#export-calibration").click()]);
+  const [dl] = await Promise.all([
+    page.waitForEvent("download"),
+    page.locator("#export-calibration").click(),
+  ]);
   const calibration = JSON.parse(readFileSync(await dl.path(), "utf8"));
   assert.equal(calibration.schema, "veloframe.calibration/1");
   assert.ok(geodesicDeg(calibration.rotation_sf_to_bf, e.rotation_sf_to_bf) < 1e-6);
@@ -95,7 +124,9 @@ test("a ride file replayed as live at full speed gives the file's result, and it
 
 test("the wake lock is requested while a Bluetooth source records and released when it disconnects", async () => {
   const CSC_SERVICE = "00001816-0000-1000-8000-00805f9b34fb";
-  const page = await newPage(shared.env.browser, { init: [[stubWakeLock], [installMockBluetooth, { name: "CSC", services: [CSC_SERVICE] }]] });
+  const page = await newPage(shared.env.browser, {
+    init: [[stubWakeLock], [installMockBluetooth, { name: "CSC", services: [CSC_SERVICE] }]],
+  });
   await openLive(page, shared.env.url);
   for (const box of await page.locator("#ble-source-list input").all()) {
     await ((await box.getAttribute("value")) === "csc" ? box.check() : box.uncheck());
@@ -103,14 +134,19 @@ test("the wake lock is requested while a Bluetooth source records and released w
   await page.locator("#connect").click();
   await page.waitForFunction(() => window.__wake.held === 1, null, { timeout: 10_000 });
   await page.locator("#devices button").click();
-  await page.waitForFunction(() => window.__wake.held === 0 && window.__wake.releases === 1, null, { timeout: 10_000 });
+  await page.waitForFunction(() => window.__wake.held === 0 && window.__wake.releases === 1, null, {
+    timeout: 10_000,
+  });
   assert.deepEqual(page.problems, []);
   await page.context().close();
 });
 
 test("offline: the service worker serves the page and the wasm module, and a replay still works", async () => {
   const { csv } = simulated(3, 60);
-  const context = await shared.env.browser.newContext({ viewport: { width: 400, height: 850 }, acceptDownloads: true });
+  const context = await shared.env.browser.newContext({
+    viewport: { width: 400, height: 850 },
+    acceptDownloads: true,
+  });
   const page = await newPage(shared.env.browser, { context });
   await openLive(page, shared.env.url);
   await page.evaluate(async () => {
@@ -123,12 +159,21 @@ test("offline: the service worker serves the page and the wasm module, and a rep
     return { keys, files: (await c.keys()).map((r) => new URL(r.url).pathname) };
   });
   const version = await page.evaluate(() => window.veloframeLive.version);
-  assert.ok(cached.keys.includes(`veloframe-live-${version}`), `cache named by the wasm version: ${cached.keys}`);
-  for (const f of ["/live.html", "/live.js", "/pkg/veloframe_bg.wasm", "/manifest.webmanifest"]) assert.ok(cached.files.includes(f), `${f} not cached`);
+  assert.ok(
+    cached.keys.includes(`veloframe-live-${version}`),
+    `cache named by the wasm version: ${cached.keys}`,
+  );
+  for (const f of ["/live.html", "/live.js", "/pkg/veloframe_bg.wasm", "/manifest.webmanifest"])
+    assert.ok(cached.files.includes(f), `${f} not cached`);
   await context.setOffline(true);
   await page.reload();
-  await page.waitForFunction(() => document.body.dataset.state === "ready", null, { timeout: 30_000 });
-  assert.ok(await page.evaluate(() => !!navigator.serviceWorker.controller), "the reloaded page is served by the worker");
+  await page.waitForFunction(() => document.body.dataset.state === "ready", null, {
+    timeout: 30_000,
+  });
+  assert.ok(
+    await page.evaluate(() => !!navigator.serviceWorker.controller),
+    "the reloaded page is served by the worker",
+  );
   await replay(page, "short.csv", csv);
   const rows = await page.evaluate(() => window.veloframeLive.samples);
   assert.equal(rows, csv.trim().split("\n").length - 1);
@@ -137,14 +182,20 @@ test("offline: the service worker serves the page and the wasm module, and a rep
   const width = await page.evaluate(() => document.documentElement.scrollWidth);
   assert.ok(width <= 400, `the phone layout is ${width} px wide in a 400 px viewport`);
   await page.screenshot({ path: resolve(ARTIFACTS, "live-phone.png"), fullPage: false });
-  assert.deepEqual(page.problems.filter((p) => !p.includes("ERR_INTERNET_DISCONNECTED")), []);
+  assert.deepEqual(
+    page.problems.filter((p) => !p.includes("ERR_INTERNET_DISCONNECTED")),
+    [],
+  );
   await context.close();
 });
 
 test("the manifest passes Chromium's installability check", async () => {
   // Not in an incognito context (Chromium does not install from one): a persistent profile.
   const profile = mkdtempSync(join(tmpdir(), "veloframe-install-"));
-  const context = await chromium.launchPersistentContext(profile, { executablePath: CHROMIUM, args: ARGS });
+  const context = await chromium.launchPersistentContext(profile, {
+    executablePath: CHROMIUM,
+    args: ARGS,
+  });
   const page = context.pages()[0] ?? (await context.newPage());
   await openLive(page, shared.env.url);
   await page.evaluate(() => navigator.serviceWorker.ready);
@@ -174,22 +225,43 @@ test("a Cycling Power meter (mock device) gives power, speed from 1/2048 s wheel
   const vf = shared.vf;
   const format = [...vf.LiveSession.encodeImuFormat(10_000, 16384, 16.4)];
   const page = await newPage(shared.env.browser, {
-    init: [[installMockBluetooth, { name: "Power + IMU", services: [IMU_SERVICE, CP_SERVICE], values: { [IMU_FORMAT]: format } }]],
+    init: [
+      [
+        installMockBluetooth,
+        {
+          name: "Power + IMU",
+          services: [IMU_SERVICE, CP_SERVICE],
+          values: { [IMU_FORMAT]: format },
+        },
+      ],
+    ],
   });
   await openLive(page, shared.env.url);
   for (const box of await page.locator("#ble-source-list input").all()) {
     await (["cp", "imu"].includes(await box.getAttribute("value")) ? box.check() : box.uncheck());
   }
   await page.locator("#connect").click();
-  await page.waitForFunction(() => window.veloframeLive.links[0]?.uiState === "connected", null, { timeout: 10_000 });
-  const mock = await page.evaluate(() => ({ requests: window.__mockBle.requests, subscribed: [...window.__mockBle.subscribed] }));
-  assert.deepEqual(mock.requests[0].filters, [{ services: [IMU_SERVICE] }, { services: [CP_SERVICE] }]);
+  await page.waitForFunction(() => window.veloframeLive.links[0]?.uiState === "connected", null, {
+    timeout: 10_000,
+  });
+  const mock = await page.evaluate(() => ({
+    requests: window.__mockBle.requests,
+    subscribed: [...window.__mockBle.subscribed],
+  }));
+  assert.deepEqual(mock.requests[0].filters, [
+    { services: [IMU_SERVICE] },
+    { services: [CP_SERVICE] },
+  ]);
   assert.deepEqual(mock.subscribed.sort(), [CP_MEASUREMENT, IMU_FRAMES].sort());
   // 20 s of 100 Hz resting IMU frames; the power meter notifies once a second: 200 W, a wheel
   // revolution every 0.47 s (2.13 m → 4.53 m/s; times in 1/2048 s), a crank one every 0.8 s (75 rpm).
   const items = [];
   for (let i = 0; i < 2000; i++) {
-    const bytes = vf.LiveSession.encodeImuFrame(i, i * 10_000, Int16Array.from([0, 0, 16384, 0, 0, 0]));
+    const bytes = vf.LiveSession.encodeImuFrame(
+      i,
+      i * 10_000,
+      Int16Array.from([0, 0, 16384, 0, 0, 0]),
+    );
     items.push({ uuid: IMU_FRAMES, bytes: [...bytes], t_ms: i * 10 + 5 });
   }
   for (let s = 1; s <= 20; s++) {
@@ -207,15 +279,24 @@ test("a Cycling Power meter (mock device) gives power, speed from 1/2048 s wheel
   items.sort((a, b) => a.t_ms - b.t_ms);
   await page.evaluate((items) => window.__mockBle.play(items, { perTick: 200 }), items);
   await page.waitForFunction(() => window.veloframeLive.samples >= 2000, null, { timeout: 20_000 });
-  await page.waitForFunction(() => window.veloframeLive.status?.samples_held === 0, null, { timeout: 20_000 });
+  await page.waitForFunction(() => window.veloframeLive.status?.samples_held === 0, null, {
+    timeout: 20_000,
+  });
   const st = await page.evaluate(() => window.veloframeLive.status);
   const cp = st.sources.find((s) => s.source === "CP Measurement");
   assert.equal(cp.decoded, 20);
   assert.equal(cp.rejected, 0);
   assert.equal(st.last_power_w, 200);
   await page.waitForFunction(() => /200 W/.test(document.querySelector("#summary").textContent));
-  const [dl] = await Promise.all([page.waitForEvent("download"), page.locator("#download").click()]);
-  const rows = readFileSync(await dl.path(), "utf8").trim().split("\n").slice(1).map((l) => l.split(","));
+  const [dl] = await Promise.all([
+    page.waitForEvent("download"),
+    page.locator("#download").click(),
+  ]);
+  const rows = readFileSync(await dl.path(), "utf8")
+    .trim()
+    .split("\n")
+    .slice(1)
+    .map((l) => l.split(","));
   const speeds = rows.filter((r) => r[7] !== "").map((r) => Number(r[7]));
   const cadences = rows.filter((r) => r[8] !== "").map((r) => Number(r[8]));
   assert.ok(speeds.length >= 30, `${speeds.length} speed cells (one per wheel revolution)`);
@@ -233,19 +314,42 @@ test("structured reasons show their message and a progress bar; unknown codes an
     const { renderReasons } = await import("./reasons.js");
     const ul = document.createElement("ul");
     renderReasons(ul, {
-      reasons: ["2 more brakings from above 15 km/h", "orientation bound 2.4° > 1.5°", "a new thing"],
+      reasons: [
+        "2 more brakings from above 15 km/h",
+        "orientation bound 2.4° > 1.5°",
+        "a new thing",
+      ],
       reason_details: [
-        { code: "more_brakings", message: "2 more brakings from above 15 km/h", have: 3, need: 5, unit: "brakings" },
-        { code: "orientation_bound", message: "orientation bound 2.4° > 1.5°", have: 2.4, need: 1.5, unit: "deg" },
+        {
+          code: "more_brakings",
+          message: "2 more brakings from above 15 km/h",
+          have: 3,
+          need: 5,
+          unit: "brakings",
+        },
+        {
+          code: "orientation_bound",
+          message: "orientation bound 2.4° > 1.5°",
+          have: 2.4,
+          need: 1.5,
+          unit: "deg",
+        },
         { code: "some_future_code", message: "a new thing", have: null, need: null, unit: null },
       ],
     });
-    const items = [...ul.children].map((li) => ({ code: li.dataset.code, text: li.querySelector("span").textContent, bar: li.querySelector("progress")?.value ?? null }));
+    const items = [...ul.children].map((li) => ({
+      code: li.dataset.code,
+      text: li.querySelector("span").textContent,
+      bar: li.querySelector("progress")?.value ?? null,
+    }));
     const old = document.createElement("ul");
     renderReasons(old, { reasons: ["no braking seen yet"] });
     return { items, old: [...old.children].map((li) => li.textContent) };
   });
-  assert.deepEqual(got.items.map((i) => i.code), ["more_brakings", "orientation_bound", "some_future_code"]);
+  assert.deepEqual(
+    got.items.map((i) => i.code),
+    ["more_brakings", "orientation_bound", "some_future_code"],
+  );
   assert.equal(got.items[0].text, "2 more brakings from above 15 km/h");
   assert.ok(Math.abs(got.items[0].bar - 0.6) < 1e-9);
   assert.ok(Math.abs(got.items[1].bar - 1.5 / 2.4) < 1e-9);

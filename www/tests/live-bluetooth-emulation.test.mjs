@@ -22,7 +22,9 @@ before(async () => {
   // Web Bluetooth on Linux is behind this flag (chrome://flags/#enable-experimental-web-platform-features).
   env = await launch(["--enable-experimental-web-platform-features"]);
 });
-after(async () => { await env?.close(); });
+after(async () => {
+  await env?.close();
+});
 
 /** Sends a CDP command; a missing command or domain becomes a skip reason instead of a failure. */
 async function send(session, method, params) {
@@ -43,7 +45,9 @@ test("chooser, connect, discovery, format read, subscribe and reconnect through 
   const page = await newPage(env.browser);
   await openLive(page, env.url);
   if (!(await page.evaluate(() => !!navigator.bluetooth))) {
-    console.log("# skipped: navigator.bluetooth is missing even with --enable-experimental-web-platform-features");
+    console.log(
+      "# skipped: navigator.bluetooth is missing even with --enable-experimental-web-platform-features",
+    );
     t.skip("no navigator.bluetooth in this Chromium build");
     return;
   }
@@ -58,20 +62,41 @@ test("chooser, connect, discovery, format read, subscribe and reconnect through 
   };
   try {
     await ok("BluetoothEmulation.enable", { state: "powered-on", leSupported: true });
-    await ok("BluetoothEmulation.simulatePreconnectedPeripheral", { address: ADDRESS, name: "veloframe IMU", manufacturerData: [], knownServiceUuids: [IMU_SERVICE, CSC_SERVICE] });
+    await ok("BluetoothEmulation.simulatePreconnectedPeripheral", {
+      address: ADDRESS,
+      name: "veloframe IMU",
+      manufacturerData: [],
+      knownServiceUuids: [IMU_SERVICE, CSC_SERVICE],
+    });
     bp.on("BluetoothEmulation.gattOperationReceived", ({ address, type }) => {
       ops.push(`gatt:${type}`);
-      bp.send("BluetoothEmulation.simulateGATTOperationResponse", { address, type, code: HCI_SUCCESS }).catch((e) => log.push(e.message));
+      bp.send("BluetoothEmulation.simulateGATTOperationResponse", {
+        address,
+        type,
+        code: HCI_SUCCESS,
+      }).catch((e) => log.push(e.message));
     });
     const ids = {};
     bp.on("BluetoothEmulation.characteristicOperationReceived", ({ characteristicId, type }) => {
       ops.push(`${ids[characteristicId] ?? characteristicId}:${type}`);
-      const data = type === "read" && ids[characteristicId] === "format" ? Buffer.from(format).toString("base64") : undefined;
-      bp.send("BluetoothEmulation.simulateCharacteristicOperationResponse", { characteristicId, type, code: HCI_SUCCESS, ...(data ? { data } : {}) }).catch((e) => log.push(e.message));
+      const data =
+        type === "read" && ids[characteristicId] === "format"
+          ? Buffer.from(format).toString("base64")
+          : undefined;
+      bp.send("BluetoothEmulation.simulateCharacteristicOperationResponse", {
+        characteristicId,
+        type,
+        code: HCI_SUCCESS,
+        ...(data ? { data } : {}),
+      }).catch((e) => log.push(e.message));
     });
     bp.on("BluetoothEmulation.descriptorOperationReceived", ({ descriptorId, type }) => {
       ops.push(`descriptor:${type}`);
-      bp.send("BluetoothEmulation.simulateDescriptorOperationResponse", { descriptorId, type, code: HCI_SUCCESS }).catch((e) => log.push(e.message));
+      bp.send("BluetoothEmulation.simulateDescriptorOperationResponse", {
+        descriptorId,
+        type,
+        code: HCI_SUCCESS,
+      }).catch((e) => log.push(e.message));
     });
     // The chooser: pick the simulated device when the page's requestDevice prompts.
     const prompted = new Promise((resolve) => {
@@ -81,59 +106,129 @@ test("chooser, connect, discovery, format read, subscribe and reconnect through 
         if (chosen || !devices.length) return; // the prompt repeats as the device list fills
         chosen = true;
         resolve(devices);
-        dp.send("DeviceAccess.selectPrompt", { id, deviceId: devices[0].id }).catch((e) => log.push(e.message));
+        dp.send("DeviceAccess.selectPrompt", { id, deviceId: devices[0].id }).catch((e) =>
+          log.push(e.message),
+        );
       });
     });
-    if ((await send(dp, "DeviceAccess.enable", {})) === null) throw new Error(`skip: ${skipReason}`);
+    if ((await send(dp, "DeviceAccess.enable", {})) === null)
+      throw new Error(`skip: ${skipReason}`);
     // The peripheral's GATT database: the veloframe IMU service (format, frames) and CSC.
     const addServices = async () => {
-      const { serviceId: imuService } = await ok("BluetoothEmulation.addService", { address: ADDRESS, serviceUuid: IMU_SERVICE });
-      const { characteristicId: formatId } = await ok("BluetoothEmulation.addCharacteristic", { serviceId: imuService, characteristicUuid: IMU_FORMAT, properties: { read: true } });
+      const { serviceId: imuService } = await ok("BluetoothEmulation.addService", {
+        address: ADDRESS,
+        serviceUuid: IMU_SERVICE,
+      });
+      const { characteristicId: formatId } = await ok("BluetoothEmulation.addCharacteristic", {
+        serviceId: imuService,
+        characteristicUuid: IMU_FORMAT,
+        properties: { read: true },
+      });
       ids[formatId] = "format"; // at once: the page may already be reconnecting and read it
-      const { characteristicId: framesId } = await ok("BluetoothEmulation.addCharacteristic", { serviceId: imuService, characteristicUuid: IMU_FRAMES, properties: { notify: true } });
-      await ok("BluetoothEmulation.addDescriptor", { characteristicId: framesId, descriptorUuid: CCCD });
-      const { serviceId: cscService } = await ok("BluetoothEmulation.addService", { address: ADDRESS, serviceUuid: CSC_SERVICE });
-      const { characteristicId: cscId } = await ok("BluetoothEmulation.addCharacteristic", { serviceId: cscService, characteristicUuid: CSC_MEASUREMENT, properties: { notify: true } });
-      await ok("BluetoothEmulation.addDescriptor", { characteristicId: cscId, descriptorUuid: CCCD });
+      const { characteristicId: framesId } = await ok("BluetoothEmulation.addCharacteristic", {
+        serviceId: imuService,
+        characteristicUuid: IMU_FRAMES,
+        properties: { notify: true },
+      });
+      await ok("BluetoothEmulation.addDescriptor", {
+        characteristicId: framesId,
+        descriptorUuid: CCCD,
+      });
+      const { serviceId: cscService } = await ok("BluetoothEmulation.addService", {
+        address: ADDRESS,
+        serviceUuid: CSC_SERVICE,
+      });
+      const { characteristicId: cscId } = await ok("BluetoothEmulation.addCharacteristic", {
+        serviceId: cscService,
+        characteristicUuid: CSC_MEASUREMENT,
+        properties: { notify: true },
+      });
+      await ok("BluetoothEmulation.addDescriptor", {
+        characteristicId: cscId,
+        descriptorUuid: CCCD,
+      });
       Object.assign(ids, { [formatId]: "format", [framesId]: "frames", [cscId]: "csc" });
       return [imuService, cscService];
     };
     const services = await addServices();
 
     await page.locator("#connect").click();
-    const devices = await Promise.race([prompted, new Promise((_, no) => setTimeout(() => no(new Error("the chooser never prompted")), 20_000))]);
+    const devices = await Promise.race([
+      prompted,
+      new Promise((_, no) => setTimeout(() => no(new Error("the chooser never prompted")), 20_000)),
+    ]);
     assert.equal(devices.length, 1, JSON.stringify(devices));
-    await page.waitForFunction(() => ["connected", "failed"].includes(window.veloframeLive.links[0]?.uiState), null, { timeout: 30_000 });
+    await page.waitForFunction(
+      () => ["connected", "failed"].includes(window.veloframeLive.links[0]?.uiState),
+      null,
+      { timeout: 30_000 },
+    );
     const err = await page.locator("#error").textContent();
-    assert.equal(await page.evaluate(() => window.veloframeLive.links[0].uiState), "connected", `${err} ops: ${ops.join(" ")} ${log.join(" ")}`);
-    assert.deepEqual(await page.evaluate(() => window.veloframeLive.links[0].services), ["imu", "csc"]);
+    assert.equal(
+      await page.evaluate(() => window.veloframeLive.links[0].uiState),
+      "connected",
+      `${err} ops: ${ops.join(" ")} ${log.join(" ")}`,
+    );
+    assert.deepEqual(await page.evaluate(() => window.veloframeLive.links[0].services), [
+      "imu",
+      "csc",
+    ]);
     // The format was read before the frames were subscribed to.
     const readAt = ops.indexOf("format:read");
     const subscribeAt = ops.findIndex((o) => o.startsWith("frames:") && o !== "frames:read");
     assert.ok(readAt >= 0, ops.join(" "));
     assert.ok(subscribeAt < 0 || readAt < subscribeAt, ops.join(" "));
     // The format bytes from the emulated characteristic reached the wasm decoder.
-    await page.waitForFunction(() => window.veloframeLive.status?.sources.some((s) => s.source === "veloframe IMU format" && s.decoded === 1), null, { timeout: 5000 });
+    await page.waitForFunction(
+      () =>
+        window.veloframeLive.status?.sources.some(
+          (s) => s.source === "veloframe IMU format" && s.decoded === 1,
+        ),
+      null,
+      { timeout: 5000 },
+    );
 
     // A dropped link: the page reconnects and subscribes again, without a new session.
-    const disconnect = await send(bp, "BluetoothEmulation.simulateGATTDisconnection", { address: ADDRESS });
+    const disconnect = await send(bp, "BluetoothEmulation.simulateGATTDisconnection", {
+      address: ADDRESS,
+    });
     if (disconnect !== null) {
       // The fake peripheral forgets its GATT database on disconnection (removing the old ids then
       // fails; under load it may not have happened yet, so remove them either way), and the test
       // offers the services again; the page re-discovers them on reconnect.
-      for (const serviceId of services) await bp.send("BluetoothEmulation.removeService", { serviceId }).catch(() => {});
+      for (const serviceId of services)
+        await bp.send("BluetoothEmulation.removeService", { serviceId }).catch(() => {});
       await addServices();
     }
     if (disconnect === null) {
       console.log(`# reconnect part skipped: ${skipReason}`);
     } else {
       await page
-        .waitForFunction(() => window.veloframeLive.disconnects.length === 1 && window.veloframeLive.disconnects[0].end_s != null, null, { timeout: 15_000 })
+        .waitForFunction(
+          () =>
+            window.veloframeLive.disconnects.length === 1 &&
+            window.veloframeLive.disconnects[0].end_s != null,
+          null,
+          { timeout: 15_000 },
+        )
         .catch(async (e) => {
-          const seen = await page.evaluate(() => ({ d: window.veloframeLive.disconnects, s: window.veloframeLive.links[0].uiState, log: document.querySelector("#log").textContent }));
-          throw new Error(`${e.message}: ${JSON.stringify(seen)} ops: ${ops.join(" ")} ${log.join(" ")}`);
+          const seen = await page.evaluate(() => ({
+            d: window.veloframeLive.disconnects,
+            s: window.veloframeLive.links[0].uiState,
+            log: document.querySelector("#log").textContent,
+          }));
+          throw new Error(
+            `${e.message}: ${JSON.stringify(seen)} ops: ${ops.join(" ")} ${log.join(" ")}`,
+          );
         });
-      await page.waitForFunction(() => window.veloframeLive.status?.sources.some((s) => s.source === "veloframe IMU format" && s.decoded === 2), null, { timeout: 5000 });
+      await page.waitForFunction(
+        () =>
+          window.veloframeLive.status?.sources.some(
+            (s) => s.source === "veloframe IMU format" && s.decoded === 2,
+          ),
+        null,
+        { timeout: 5000 },
+      );
       assert.equal(await page.evaluate(() => window.veloframeLive.links[0].connections), 2);
     }
     assert.deepEqual(page.problems, []);

@@ -8,8 +8,12 @@ import { readFileSync } from "node:fs";
 import { launch, newPage, openLive, parseCsv, CANONICAL_HEADER } from "./live/harness.mjs";
 
 let env;
-before(async () => { env = await launch(); });
-after(async () => { await env?.close(); });
+before(async () => {
+  env = await launch();
+});
+after(async () => {
+  await env?.close();
+});
 
 // devicemotion reports rotationRate in °/s rounded to 0.1 (the spec's precision limit); the
 // gyroscope sensor reading is in rad/s.
@@ -23,16 +27,27 @@ test("sensor overrides reach the devicemotion path and are recorded", async () =
     try {
       await cdp.send("Emulation.setSensorOverrideEnabled", { enabled: true, type });
     } catch (e) {
-      test.skip(`Emulation.setSensorOverrideEnabled(${type}) is not supported by this Chromium: ${e.message}`);
+      test.skip(
+        `Emulation.setSensorOverrideEnabled(${type}) is not supported by this Chromium: ${e.message}`,
+      );
       console.log(`# skipped: sensor override ${type} unsupported: ${e.message}`);
       await page.context().close();
       return;
     }
   }
   const set = async (acc, gyroRad) => {
-    await cdp.send("Emulation.setSensorOverrideReadings", { type: "accelerometer", reading: { xyz: { x: acc[0], y: acc[1], z: acc[2] } } });
-    await cdp.send("Emulation.setSensorOverrideReadings", { type: "linear-acceleration", reading: { xyz: { x: acc[0], y: acc[1], z: acc[2] - 9.80665 } } });
-    await cdp.send("Emulation.setSensorOverrideReadings", { type: "gyroscope", reading: { xyz: { x: gyroRad[0], y: gyroRad[1], z: gyroRad[2] } } });
+    await cdp.send("Emulation.setSensorOverrideReadings", {
+      type: "accelerometer",
+      reading: { xyz: { x: acc[0], y: acc[1], z: acc[2] } },
+    });
+    await cdp.send("Emulation.setSensorOverrideReadings", {
+      type: "linear-acceleration",
+      reading: { xyz: { x: acc[0], y: acc[1], z: acc[2] - 9.80665 } },
+    });
+    await cdp.send("Emulation.setSensorOverrideReadings", {
+      type: "gyroscope",
+      reading: { xyz: { x: gyroRad[0], y: gyroRad[1], z: gyroRad[2] } },
+    });
   };
   const first = { acc: [0.5, 1.5, 9.5], gyro: [0.1, -0.2, 0.3] };
   // Both overrides are multiples of 0.1 m/s²: devicemotion rounds to that precision.
@@ -43,7 +58,9 @@ test("sensor overrides reach the devicemotion path and are recorded", async () =
   await page.waitForFunction(() => window.veloframeLive.samples >= 40, null, { timeout: 15_000 });
   await set(second.acc, second.gyro);
   const mark = await page.evaluate(() => window.veloframeLive.samples);
-  await page.waitForFunction((n) => window.veloframeLive.samples >= n + 40, mark, { timeout: 15_000 });
+  await page.waitForFunction((n) => window.veloframeLive.samples >= n + 40, mark, {
+    timeout: 15_000,
+  });
   await page.locator("#phone-stop").click();
   await page.waitForTimeout(200);
 
@@ -54,15 +71,22 @@ test("sensor overrides reach the devicemotion path and are recorded", async () =
   assert.equal(motion.rejected, 0);
   // Chromium delivers devicemotion at its sensor cap (about 60 Hz); the page shows what it measures.
   assert.ok(motion.rate_hz > 20 && motion.rate_hz < 70, `devicemotion rate ${motion.rate_hz} Hz`);
-  const shown = await page.locator('#rates tr[data-source="DeviceMotionEvent"] td').nth(1).textContent();
+  const shown = await page
+    .locator('#rates tr[data-source="DeviceMotionEvent"] td')
+    .nth(1)
+    .textContent();
   assert.match(shown, /^\d+\.\d Hz$/);
 
-  const [dl] = await Promise.all([page.waitForEvent("download"), page.locator("#download").click()]);
+  const [dl] = await Promise.all([
+    page.waitForEvent("download"),
+    page.locator("#download").click(),
+  ]);
   const csv = parseCsv(readFileSync(await dl.path(), "utf8"));
   assert.equal(csv.header, CANONICAL_HEADER);
   assert.equal(csv.rows.length, motion.decoded, "one row per devicemotion event");
   const matches = (row, v) =>
-    [0, 1, 2].every((k) => Math.abs(row[1 + k] - v.acc[k]) < 1e-9) && [0, 1, 2].every((k) => Math.abs(row[4 + k] - toDps(v.gyro[k])) < 1e-9);
+    [0, 1, 2].every((k) => Math.abs(row[1 + k] - v.acc[k]) < 1e-9) &&
+    [0, 1, 2].every((k) => Math.abs(row[4 + k] - toDps(v.gyro[k])) < 1e-9);
   const a = csv.rows.filter((r) => matches(r, first)).length;
   const b = csv.rows.filter((r) => matches(r, second)).length;
   assert.ok(a >= 30, `${a} rows carry the first override`);
@@ -70,22 +94,43 @@ test("sensor overrides reach the devicemotion path and are recorded", async () =
   // At most a couple of rows from the switch (an event may mix old and new sensor readings).
   assert.ok(a + b >= csv.rows.length - 3, `${csv.rows.length - a - b} rows match neither override`);
   const firstIndex = csv.rows.findIndex((r) => matches(r, second));
-  assert.ok(csv.rows.slice(0, firstIndex).every((r) => !matches(r, second)), "the override order is kept");
+  assert.ok(
+    csv.rows.slice(0, firstIndex).every((r) => !matches(r, second)),
+    "the override order is kept",
+  );
   assert.deepEqual(page.problems, []);
   await page.context().close();
 });
 
 test("a geolocation override with a speed gives speed rows when no wheel sensor reports", async () => {
-  const context = await env.browser.newContext({ acceptDownloads: true, permissions: ["geolocation", "accelerometer", "gyroscope"] });
+  const context = await env.browser.newContext({
+    acceptDownloads: true,
+    permissions: ["geolocation", "accelerometer", "gyroscope"],
+  });
   const page = await newPage(env.browser, { context });
   await openLive(page, env.url);
   const cdp = await context.newCDPSession(page);
-  for (const type of ["accelerometer", "linear-acceleration", "gyroscope"]) await cdp.send("Emulation.setSensorOverrideEnabled", { enabled: true, type });
-  await cdp.send("Emulation.setSensorOverrideReadings", { type: "accelerometer", reading: { xyz: { x: 0, y: 0, z: 9.8 } } });
-  await cdp.send("Emulation.setSensorOverrideReadings", { type: "linear-acceleration", reading: { xyz: { x: 0, y: 0, z: 0 } } });
-  await cdp.send("Emulation.setSensorOverrideReadings", { type: "gyroscope", reading: { xyz: { x: 0, y: 0, z: 0 } } });
+  for (const type of ["accelerometer", "linear-acceleration", "gyroscope"])
+    await cdp.send("Emulation.setSensorOverrideEnabled", { enabled: true, type });
+  await cdp.send("Emulation.setSensorOverrideReadings", {
+    type: "accelerometer",
+    reading: { xyz: { x: 0, y: 0, z: 9.8 } },
+  });
+  await cdp.send("Emulation.setSensorOverrideReadings", {
+    type: "linear-acceleration",
+    reading: { xyz: { x: 0, y: 0, z: 0 } },
+  });
+  await cdp.send("Emulation.setSensorOverrideReadings", {
+    type: "gyroscope",
+    reading: { xyz: { x: 0, y: 0, z: 0 } },
+  });
   try {
-    await cdp.send("Emulation.setGeolocationOverride", { latitude: 48.1, longitude: 11.5, accuracy: 5, speed: 6.25 });
+    await cdp.send("Emulation.setGeolocationOverride", {
+      latitude: 48.1,
+      longitude: 11.5,
+      accuracy: 5,
+      speed: 6.25,
+    });
   } catch (e) {
     console.log(`# skipped: Emulation.setGeolocationOverride has no speed here: ${e.message}`);
     test.skip(`geolocation speed override unsupported: ${e.message}`);
@@ -94,13 +139,23 @@ test("a geolocation override with a speed gives speed rows when no wheel sensor 
   }
   await page.locator("#use-geo").check();
   await page.locator("#phone-start").click();
-  await page.waitForFunction(() => window.veloframeLive.status?.sources.some((s) => s.source === "Geolocation"), null, { timeout: 15_000 });
+  await page.waitForFunction(
+    () => window.veloframeLive.status?.sources.some((s) => s.source === "Geolocation"),
+    null,
+    { timeout: 15_000 },
+  );
   await page.waitForFunction(() => window.veloframeLive.samples >= 30, null, { timeout: 15_000 });
-  const [dl] = await Promise.all([page.waitForEvent("download"), page.locator("#download").click()]);
+  const [dl] = await Promise.all([
+    page.waitForEvent("download"),
+    page.locator("#download").click(),
+  ]);
   const rows = parseCsv(readFileSync(await dl.path(), "utf8")).rows;
   const speeds = rows.map((r) => r[7]).filter(Number.isFinite);
   assert.ok(speeds.length >= 1, "no speed row");
-  assert.ok(speeds.every((v) => v === 6.25), JSON.stringify(speeds));
+  assert.ok(
+    speeds.every((v) => v === 6.25),
+    JSON.stringify(speeds),
+  );
   await context.close();
 });
 
@@ -109,7 +164,9 @@ test("a refused motion permission (DeviceMotionEvent.requestPermission) is expla
   const context = await env.browser.newContext({ permissions: ["geolocation"] });
   const page = await newPage(env.browser, { context });
   await openLive(page, env.url);
-  const hasRequest = await page.evaluate(() => typeof DeviceMotionEvent.requestPermission === "function");
+  const hasRequest = await page.evaluate(
+    () => typeof DeviceMotionEvent.requestPermission === "function",
+  );
   if (!hasRequest) {
     console.log("# skipped: this Chromium has no DeviceMotionEvent.requestPermission()");
     test.skip("no DeviceMotionEvent.requestPermission() in this Chromium");

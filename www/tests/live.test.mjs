@@ -6,7 +6,18 @@ import { test } from "node:test";
 import assert from "node:assert/strict";
 import { readFileSync } from "node:fs";
 import { resolve } from "node:path";
-import { sharedBrowserAndWasm, newPage, openLive, syntheticRide, rideFromCsv, notificationStream, parseCsv, geodesicDeg, CANONICAL_HEADER, ARTIFACTS } from "./live/harness.mjs";
+import {
+  sharedBrowserAndWasm,
+  newPage,
+  openLive,
+  syntheticRide,
+  rideFromCsv,
+  notificationStream,
+  parseCsv,
+  geodesicDeg,
+  CANONICAL_HEADER,
+  ARTIFACTS,
+} from "./live/harness.mjs";
 import { installMockBluetooth } from "./live/mock-bluetooth.mjs";
 
 const IMU_SERVICE = "7e1a0001-3c5d-4f6b-9a2e-5b8c0d4f6a71";
@@ -23,7 +34,17 @@ const shared = sharedBrowserAndWasm();
 /** Opens the live page with the mock device offering the IMU and CSC services. */
 async function livePageWithMock(stream, extra = {}) {
   const page = await newPage(shared.env.browser, {
-    init: [[installMockBluetooth, { name: "veloframe IMU", services: [IMU_SERVICE, CSC_SERVICE], values: { [IMU_FORMAT]: stream.format }, ...extra }]],
+    init: [
+      [
+        installMockBluetooth,
+        {
+          name: "veloframe IMU",
+          services: [IMU_SERVICE, CSC_SERVICE],
+          values: { [IMU_FORMAT]: stream.format },
+          ...extra,
+        },
+      ],
+    ],
   });
   await openLive(page, shared.env.url);
   return page;
@@ -31,7 +52,9 @@ async function livePageWithMock(stream, extra = {}) {
 
 async function connect(page) {
   await page.locator("#connect").click();
-  await page.waitForFunction(() => window.veloframeLive.links[0]?.uiState === "connected", null, { timeout: 10_000 });
+  await page.waitForFunction(() => window.veloframeLive.links[0]?.uiState === "connected", null, {
+    timeout: 10_000,
+  });
 }
 
 /** Waits until the page has recorded `n` rows (the worker has caught up). */
@@ -50,17 +73,36 @@ test("a 100 Hz ride through a mock Bluetooth device is recorded exactly, faster 
   const stream = notificationStream(shared.vf, ride, { samplesPerFrame: 1 });
   const page = await livePageWithMock(stream);
   await connect(page);
-  const mock = await page.evaluate(() => ({ requests: window.__mockBle.requests, reads: window.__mockBle.reads, subscribed: [...window.__mockBle.subscribed] }));
+  const mock = await page.evaluate(() => ({
+    requests: window.__mockBle.requests,
+    reads: window.__mockBle.reads,
+    subscribed: [...window.__mockBle.subscribed],
+  }));
   // The chooser asked for the chosen services and listed every service veloframe may use.
-  assert.deepEqual(mock.requests[0].filters, [{ services: [IMU_SERVICE] }, { services: [CSC_SERVICE] }]);
-  for (const s of [IMU_SERVICE, CSC_SERVICE, "00001818-0000-1000-8000-00805f9b34fb", "0000181a-0000-1000-8000-00805f9b34fb", "ef680400-9b35-4933-9b10-52ffa9740042"]) {
+  assert.deepEqual(mock.requests[0].filters, [
+    { services: [IMU_SERVICE] },
+    { services: [CSC_SERVICE] },
+  ]);
+  for (const s of [
+    IMU_SERVICE,
+    CSC_SERVICE,
+    "00001818-0000-1000-8000-00805f9b34fb",
+    "0000181a-0000-1000-8000-00805f9b34fb",
+    "ef680400-9b35-4933-9b10-52ffa9740042",
+  ]) {
     assert.ok(mock.requests[0].optionalServices.includes(s), `optionalServices lacks ${s}`);
   }
   assert.deepEqual(mock.reads, [IMU_FORMAT], "the format characteristic is read first");
-  assert.deepEqual(mock.subscribed.sort(), ["00002a5b-0000-1000-8000-00805f9b34fb", "7e1a0002-3c5d-4f6b-9a2e-5b8c0d4f6a71"]);
+  assert.deepEqual(mock.subscribed.sort(), [
+    "00002a5b-0000-1000-8000-00805f9b34fb",
+    "7e1a0002-3c5d-4f6b-9a2e-5b8c0d4f6a71",
+  ]);
 
   const started = Date.now();
-  const delivered = await page.evaluate((items) => window.__mockBle.play(items, { perTick: 250 }), stream.items);
+  const delivered = await page.evaluate(
+    (items) => window.__mockBle.play(items, { perTick: 250 }),
+    stream.items,
+  );
   assert.equal(delivered, stream.items.length);
   const rows = await waitForRows(page, stream.sent.length);
   const wallS = (Date.now() - started) / 1000;
@@ -68,10 +110,18 @@ test("a 100 Hz ride through a mock Bluetooth device is recorded exactly, faster 
   assert.ok(wallS < 90, `replay took ${wallS.toFixed(1)} s for a 90 s ride`);
 
   // The rates the page shows come from the assembler's status: 100 Hz frames, 1 Hz CSC.
-  await page.waitForFunction(() => window.veloframeLive.redraws > 0 && document.querySelector("#rates tbody tr"));
+  await page.waitForFunction(
+    () => window.veloframeLive.redraws > 0 && document.querySelector("#rates tbody tr"),
+  );
   // Notifications after the last IMU row may still be on their way to the worker (bounded wait).
   await page
-    .waitForFunction((n) => window.veloframeLive.status?.sources?.find((s) => s.source === "CSC Measurement")?.received >= n, stream.csc.length, { timeout: 10_000 })
+    .waitForFunction(
+      (n) =>
+        window.veloframeLive.status?.sources?.find((s) => s.source === "CSC Measurement")
+          ?.received >= n,
+      stream.csc.length,
+      { timeout: 10_000 },
+    )
     .catch(() => {});
   const st = await page.evaluate(() => window.veloframeLive.status);
   const imu = st.sources.find((s) => s.source === "veloframe IMU frames");
@@ -85,7 +135,10 @@ test("a 100 Hz ride through a mock Bluetooth device is recorded exactly, faster 
   assert.ok(Math.abs(st.imu_sample_rate_hz - 100) < 0.5);
   assert.equal(st.lost_samples, 0);
   assert.equal(st.row_source, "veloframe IMU frames");
-  const shown = await page.locator('#rates tr[data-source="veloframe IMU frames"] td').nth(1).textContent();
+  const shown = await page
+    .locator('#rates tr[data-source="veloframe IMU frames"] td')
+    .nth(1)
+    .textContent();
   assert.match(shown, /^100\.0 Hz$/);
 
   // The recorded CSV is what was sent: counts × scale, device-timed rows 10 ms apart.
@@ -95,13 +148,28 @@ test("a 100 Hz ride through a mock Bluetooth device is recorded exactly, faster 
   for (let r = 0; r < csv.rows.length; r++) {
     const c = stream.counts[stream.sent[r]];
     const row = csv.rows[r];
-    for (let k = 0; k < 3; k++) assert.ok(row[1 + k] === c[k] * stream.accScale, `row ${r} acc ${k}: ${row[1 + k]} ≠ ${c[k] * stream.accScale}`);
-    for (let k = 0; k < 3; k++) assert.ok(row[4 + k] === c[3 + k] * stream.gyroScale, `row ${r} gyro ${k}: ${row[4 + k]} ≠ ${c[3 + k] * stream.gyroScale}`);
-    if (r > 0) assert.ok(Math.abs(row[0] - csv.rows[r - 1][0] - 0.01) < 1e-6, `row ${r} time step ${row[0] - csv.rows[r - 1][0]}`);
+    for (let k = 0; k < 3; k++)
+      assert.ok(
+        row[1 + k] === c[k] * stream.accScale,
+        `row ${r} acc ${k}: ${row[1 + k]} ≠ ${c[k] * stream.accScale}`,
+      );
+    for (let k = 0; k < 3; k++)
+      assert.ok(
+        row[4 + k] === c[3 + k] * stream.gyroScale,
+        `row ${r} gyro ${k}: ${row[4 + k]} ≠ ${c[3 + k] * stream.gyroScale}`,
+      );
+    if (r > 0)
+      assert.ok(
+        Math.abs(row[0] - csv.rows[r - 1][0] - 0.01) < 1e-6,
+        `row ${r} time step ${row[0] - csv.rows[r - 1][0]}`,
+      );
   }
   // Speed from CSC: every notification with a new revolution gives one speed cell, close to the ride's.
   const speeds = csv.rows.filter((r) => Number.isFinite(r[7]));
-  assert.ok(speeds.length >= stream.csc.length * 0.5, `${speeds.length} speed cells for ${stream.csc.length} CSC notifications`);
+  assert.ok(
+    speeds.length >= stream.csc.length * 0.5,
+    `${speeds.length} speed cells for ${stream.csc.length} CSC notifications`,
+  );
   const t0 = csv.rows[0][0];
   let worst = 0;
   let cruising = 0;
@@ -110,22 +178,34 @@ test("a 100 Hz ride through a mock Bluetooth device is recorded exactly, faster 
     const truth = ride.speed_mps[Math.min(ride.speed_mps.length - 1, i)];
     const before = ride.speed_mps[Math.max(0, i - 300)];
     // Cruising (the same speed for the last 3 s): the wheel-event average equals the truth.
-    if (truth > 3 && Math.abs(before - truth) < 1e-9) worst = Math.max(worst, Math.abs(row[7] - truth) / truth), cruising++;
+    if (truth > 3 && Math.abs(before - truth) < 1e-9)
+      ((worst = Math.max(worst, Math.abs(row[7] - truth) / truth)), cruising++);
   }
   assert.ok(cruising > 10, `only ${cruising} cruising speed cells`);
   assert.ok(worst < 0.01, `worst CSC speed error while cruising ${(worst * 100).toFixed(2)} %`);
 
   // Redrawn once per animation frame at most, not per sample.
-  const counts = await page.evaluate(() => ({ redraws: window.veloframeLive.redraws, updates: window.veloframeLive.updates }));
-  assert.ok(counts.redraws <= counts.updates + 1 && counts.redraws < rows / 10, JSON.stringify(counts));
+  const counts = await page.evaluate(() => ({
+    redraws: window.veloframeLive.redraws,
+    updates: window.veloframeLive.updates,
+  }));
+  assert.ok(
+    counts.redraws <= counts.updates + 1 && counts.redraws < rows / 10,
+    JSON.stringify(counts),
+  );
 
   // The page converges to the ride's mounting (once the rows held for late speeds have settled).
   await waitSettled(page);
   const est = await page.evaluate(() => ({ estimate: window.veloframeLive.estimate }));
   assert.ok(est.estimate, "the live session reports an estimate");
-  assert.ok(est.estimate.rotation_sf_to_bf, `no mounting after the ride: ${est.estimate.reasons?.join("; ")}`);
+  assert.ok(
+    est.estimate.rotation_sf_to_bf,
+    `no mounting after the ride: ${est.estimate.reasons?.join("; ")}`,
+  );
   const error = geodesicDeg(est.estimate.rotation_sf_to_bf, ride.rotation);
-  t.diagnostic(`live mounting error ${error.toFixed(2)}° after ${rows} rows (status ${est.estimate.status}); replay ${wallS.toFixed(1)} s wall time for a 90 s ride`);
+  t.diagnostic(
+    `live mounting error ${error.toFixed(2)}° after ${rows} rows (status ${est.estimate.status}); replay ${wallS.toFixed(1)} s wall time for a 90 s ride`,
+  );
   assert.ok(error < MOUNTING_TOLERANCE_DEG, `mounting error ${error.toFixed(2)}°`);
   await page.screenshot({ path: resolve(ARTIFACTS, "live.png"), fullPage: true });
   assert.deepEqual(page.problems, []);
@@ -138,7 +218,9 @@ test("a Thingy:52 gets its motion rate written, then its raw data and pressure a
   const RAW = "ef680406-9b35-4933-9b10-52ffa9740042";
   const PRESSURE = "ef680202-9b35-4933-9b10-52ffa9740042";
   const CONFIG = "ef680401-9b35-4933-9b10-52ffa9740042";
-  const page = await newPage(shared.env.browser, { init: [[installMockBluetooth, { name: "Thingy", services: [THINGY_MOTION, THINGY_ENV] }]] });
+  const page = await newPage(shared.env.browser, {
+    init: [[installMockBluetooth, { name: "Thingy", services: [THINGY_MOTION, THINGY_ENV] }]],
+  });
   await openLive(page, shared.env.url);
   // Choose only the Thingy sources, at 50 Hz.
   for (const box of await page.locator("#ble-source-list input").all()) {
@@ -147,9 +229,17 @@ test("a Thingy:52 gets its motion rate written, then its raw data and pressure a
   }
   await page.locator("#thingy-rate").selectOption("50");
   await connect(page);
-  const mock = await page.evaluate(() => ({ requests: window.__mockBle.requests, writes: window.__mockBle.writes, subscribed: [...window.__mockBle.subscribed] }));
+  const mock = await page.evaluate(() => ({
+    requests: window.__mockBle.requests,
+    writes: window.__mockBle.writes,
+    subscribed: [...window.__mockBle.subscribed],
+  }));
   assert.deepEqual(mock.requests[0].filters, [{ namePrefix: "Thingy" }]);
-  assert.deepEqual(mock.writes, [{ uuid: CONFIG, bytes: [...shared.vf.LiveSession.thingyMotionConfig(50)] }], "the motion rate is written before subscribing");
+  assert.deepEqual(
+    mock.writes,
+    [{ uuid: CONFIG, bytes: [...shared.vf.LiveSession.thingyMotionConfig(50)] }],
+    "the motion rate is written before subscribing",
+  );
   assert.deepEqual(mock.subscribed.sort(), [PRESSURE, RAW]);
 
   // 50 Hz raw notifications (accelerometer 6Q10 g, gyroscope 11Q5 °/s, compass) and 1 Hz pressure.
@@ -180,8 +270,13 @@ test("a Thingy:52 gets its motion rate written, then its raw data and pressure a
   for (let r = 0; r < 250; r++) {
     const c = counts[r];
     // The firmware sends the gravity direction; the assembler negates it into specific force.
-    for (let k = 0; k < 3; k++) assert.ok(csv.rows[r][1 + k] === -((c[k] / 1024) * 9.80665), `row ${r} acc ${k}: ${csv.rows[r][1 + k]}`);
-    for (let k = 0; k < 3; k++) assert.ok(csv.rows[r][4 + k] === c[3 + k] / 32, `row ${r} gyro ${k}`);
+    for (let k = 0; k < 3; k++)
+      assert.ok(
+        csv.rows[r][1 + k] === -((c[k] / 1024) * 9.80665),
+        `row ${r} acc ${k}: ${csv.rows[r][1 + k]}`,
+      );
+    for (let k = 0; k < 3; k++)
+      assert.ok(csv.rows[r][4 + k] === c[3 + k] / 32, `row ${r} gyro ${k}`);
   }
   const pressures = csv.rows.map((r) => r[9]).filter(Number.isFinite);
   assert.deepEqual(pressures, [101325, 101325, 101325, 101325, 101325]);
@@ -199,7 +294,9 @@ function fileEstimate(sim) {
 
 /** Waits (bounded) until the page has settled every row held for late wheel speeds. */
 async function waitSettled(page) {
-  await page.waitForFunction(() => window.veloframeLive.status?.samples_held === 0, null, { timeout: 20_000 });
+  await page.waitForFunction(() => window.veloframeLive.status?.samples_held === 0, null, {
+    timeout: 20_000,
+  });
 }
 
 test("a simulated 10-minute ride (veloframe::sim) streamed live gives the file's result", async (t) => {
@@ -211,9 +308,23 @@ test("a simulated 10-minute ride (veloframe::sim) streamed live gives the file's
   sim.free();
   // ±8 g and ±2000 °/s ranges (4096 LSB/g, 16.4 LSB/°/s); 5 samples per notification (large MTU);
   // the CSC sensor's revolutions are the file's wheel and crank pulses.
-  const stream = notificationStream(shared.vf, ride, { samplesPerFrame: 5, lsbPerG: 4096, lsbPerDps: 16.4, pulses: ride.pulses });
+  const stream = notificationStream(shared.vf, ride, {
+    samplesPerFrame: 5,
+    lsbPerG: 4096,
+    lsbPerDps: 16.4,
+    pulses: ride.pulses,
+  });
   const page = await newPage(shared.env.browser, {
-    init: [[installMockBluetooth, { name: "veloframe IMU", services: [IMU_SERVICE, CSC_SERVICE, ESS_SERVICE], values: { [IMU_FORMAT]: stream.format } }]],
+    init: [
+      [
+        installMockBluetooth,
+        {
+          name: "veloframe IMU",
+          services: [IMU_SERVICE, CSC_SERVICE, ESS_SERVICE],
+          values: { [IMU_FORMAT]: stream.format },
+        },
+      ],
+    ],
   });
   await openLive(page, shared.env.url);
   await page.locator('#ble-source-list input[value="ess"]').check();
@@ -228,7 +339,12 @@ test("a simulated 10-minute ride (veloframe::sim) streamed live gives the file's
   // The last rows are held for late wheel speeds until the sources go quiet (2 s), then settled.
   await waitSettled(page);
   await page
-    .waitForFunction((n) => window.veloframeLive.status?.sources?.find((s) => s.source === "Pressure")?.decoded >= n, stream.pressure.length, { timeout: 10_000 })
+    .waitForFunction(
+      (n) =>
+        window.veloframeLive.status?.sources?.find((s) => s.source === "Pressure")?.decoded >= n,
+      stream.pressure.length,
+      { timeout: 10_000 },
+    )
     .catch(() => {});
   const st = await page.evaluate(() => window.veloframeLive.status);
   assert.equal(st.lost_samples, 0);
@@ -242,7 +358,10 @@ test("a simulated 10-minute ride (veloframe::sim) streamed live gives the file's
   );
   // Issue 11 asks 0.3° and ±1 braking; this is the bound measured today (docs/live.md).
   assert.ok(apart < LIVE_VS_FILE_DEG, `live is ${apart.toFixed(2)}° from the file's result`);
-  assert.ok(Math.abs(e.events.braking_accepted - file.events.braking_accepted) <= LIVE_VS_FILE_BRAKINGS, `brakings: live ${e.events.braking_accepted}, file ${file.events.braking_accepted}`);
+  assert.ok(
+    Math.abs(e.events.braking_accepted - file.events.braking_accepted) <= LIVE_VS_FILE_BRAKINGS,
+    `brakings: live ${e.events.braking_accepted}, file ${file.events.braking_accepted}`,
+  );
   assert.deepEqual(page.problems, []);
   await page.context().close();
 });

@@ -7,7 +7,8 @@ import { launch, wasm } from "../harness.mjs";
 export { WWW, ROOT, ARTIFACTS, CHROMIUM, ARGS, launch, wasm, geodesicDeg } from "../harness.mjs";
 
 export const G = 9.80665;
-export const CANONICAL_HEADER = "time_s,acc_x_mps2,acc_y_mps2,acc_z_mps2,gyro_x_dps,gyro_y_dps,gyro_z_dps,speed_mps,cadence_rpm,pressure_pa";
+export const CANONICAL_HEADER =
+  "time_s,acc_x_mps2,acc_y_mps2,acc_z_mps2,gyro_x_dps,gyro_y_dps,gyro_z_dps,speed_mps,cadence_rpm,pressure_pa";
 
 /**
  * Registers the calling test file's hooks: `before` its tests the server, browser (`env`, from
@@ -20,17 +21,24 @@ export function sharedBrowserAndWasm() {
     shared.env = await launch();
     shared.vf = await wasm();
   });
-  after(async () => { await shared.env?.close(); });
+  after(async () => {
+    await shared.env?.close();
+  });
   return shared;
 }
 
 /** A new context and page (console errors and page errors collected in `page.problems`). */
-export async function newPage(browser, { init = [], viewport = { width: 1280, height: 1000 }, context } = {}) {
+export async function newPage(
+  browser,
+  { init = [], viewport = { width: 1280, height: 1000 }, context } = {},
+) {
   const ctx = context ?? (await browser.newContext({ viewport, acceptDownloads: true }));
   const page = await ctx.newPage();
   page.problems = [];
   page.on("pageerror", (e) => page.problems.push(`pageerror: ${e.message}`));
-  page.on("console", (m) => { if (m.type() === "error") page.problems.push(`console: ${m.text()}`); });
+  page.on("console", (m) => {
+    if (m.type() === "error") page.problems.push(`console: ${m.text()}`);
+  });
   page.on("dialog", (d) => d.accept());
   for (const [fn, arg] of init) await page.addInitScript(fn, arg);
   return page;
@@ -39,15 +47,45 @@ export async function newPage(browser, { init = [], viewport = { width: 1280, he
 /** Opens live.html and waits until its worker has loaded the wasm module. */
 export async function openLive(page, url, query = "") {
   await page.goto(`${url}live.html${query}`);
-  await page.waitForFunction(() => document.body.dataset.state === "ready", null, { timeout: 30_000 });
+  await page.waitForFunction(() => document.body.dataset.state === "ready", null, {
+    timeout: 30_000,
+  });
 }
 
 // ------------------------------------------------------------------ a synthetic ride
-function rotZ(a) { const c = Math.cos(a), s = Math.sin(a); return [[c, -s, 0], [s, c, 0], [0, 0, 1]]; }
-function rotY(a) { const c = Math.cos(a), s = Math.sin(a); return [[c, 0, s], [0, 1, 0], [-s, 0, c]]; }
-function rotX(a) { const c = Math.cos(a), s = Math.sin(a); return [[1, 0, 0], [0, c, -s], [0, s, c]]; }
-function mul(a, b) { return a.map((r, i) => [0, 1, 2].map((j) => r[0] * b[0][j] + r[1] * b[1][j] + r[2] * b[2][j])); }
-function tmulv(m, v) { return [0, 1, 2].map((j) => m[0][j] * v[0] + m[1][j] * v[1] + m[2][j] * v[2]); }
+function rotZ(a) {
+  const c = Math.cos(a),
+    s = Math.sin(a);
+  return [
+    [c, -s, 0],
+    [s, c, 0],
+    [0, 0, 1],
+  ];
+}
+function rotY(a) {
+  const c = Math.cos(a),
+    s = Math.sin(a);
+  return [
+    [c, 0, s],
+    [0, 1, 0],
+    [-s, 0, c],
+  ];
+}
+function rotX(a) {
+  const c = Math.cos(a),
+    s = Math.sin(a);
+  return [
+    [1, 0, 0],
+    [0, c, -s],
+    [0, s, c],
+  ];
+}
+function mul(a, b) {
+  return a.map((r, i) => [0, 1, 2].map((j) => r[0] * b[0][j] + r[1] * b[1][j] + r[2] * b[2][j]));
+}
+function tmulv(m, v) {
+  return [0, 1, 2].map((j) => m[0][j] * v[0] + m[1][j] * v[1] + m[2][j] * v[2]);
+}
 const DEG = Math.PI / 180;
 
 /** Rotation sensor → bike for ZYX roll, pitch, yaw (degrees): R = Rz(yaw)·Ry(pitch)·Rx(roll). */
@@ -60,13 +98,29 @@ export function rotationFromRpyDeg([roll, pitch, yaw]) {
  * bike-frame specific force and rates are turned into the sensor frame with the mounting
  * `rpyDeg` (m_SF = Rᵀ·m_BF). Returns {times_s, accelerometer_mps2, gyroscope_dps, speed_mps, rotation}.
  */
-export function syntheticRide({ durationS = 60, rateHz = 100, rpyDeg = [8, -12, 35], seed = 1 } = {}) {
+export function syntheticRide({
+  durationS = 60,
+  rateHz = 100,
+  rpyDeg = [8, -12, 35],
+  seed = 1,
+} = {}) {
   const R = rotationFromRpyDeg(rpyDeg);
   let state = seed >>> 0;
-  const noise = () => { state = (Math.imul(state, 1664525) + 1013904223) >>> 0; return state / 2 ** 32 - 0.5; };
+  const noise = () => {
+    state = (Math.imul(state, 1664525) + 1013904223) >>> 0;
+    return state / 2 ** 32 - 0.5;
+  };
   const n = Math.round(durationS * rateHz);
   const dt = 1 / rateHz;
-  const out = { times_s: [], accelerometer_mps2: [], gyroscope_dps: [], speed_mps: [], cadence_rpm: [], rotation: R, rpyDeg };
+  const out = {
+    times_s: [],
+    accelerometer_mps2: [],
+    gyroscope_dps: [],
+    speed_mps: [],
+    cadence_rpm: [],
+    rotation: R,
+    rpyDeg,
+  };
   let v = 0;
   for (let i = 0; i < n; i++) {
     const t = i * dt;
@@ -77,7 +131,8 @@ export function syntheticRide({ durationS = 60, rateHz = 100, rpyDeg = [8, -12, 
     v = Math.max(0, v + a * dt);
     const cruising = v > 0.5;
     const cadence = cruising ? 75 : 0;
-    const yawRate = cruising && phase > 14 && phase < 20 ? 10 * Math.sin(((phase - 14) / 6) * Math.PI) : 0; // °/s
+    const yawRate =
+      cruising && phase > 14 && phase < 20 ? 10 * Math.sin(((phase - 14) / 6) * Math.PI) : 0; // °/s
     const sway = cruising ? 2.5 * Math.sin(2 * Math.PI * (cadence / 60) * t) : 0; // °/s roll rate
     const lateral = v * yawRate * DEG;
     const fBf = [a + 0.05 * noise(), lateral + 0.05 * noise(), G + 0.05 * noise()];
@@ -99,7 +154,15 @@ export function syntheticRide({ durationS = 60, rateHz = 100, rpyDeg = [8, -12, 
  */
 export function rideFromCsv(text) {
   const { rows } = parseCsv(text);
-  const ride = { times_s: [], accelerometer_mps2: [], gyroscope_dps: [], speed_mps: [], cadence_rpm: [], pressure_pa: [], pulses: { speed_mps: [], cadence_rpm: [] } };
+  const ride = {
+    times_s: [],
+    accelerometer_mps2: [],
+    gyroscope_dps: [],
+    speed_mps: [],
+    cadence_rpm: [],
+    pressure_pa: [],
+    pulses: { speed_mps: [], cadence_rpm: [] },
+  };
   let speed = 0;
   let cadence = 0;
   let pressure = NaN;
@@ -126,7 +189,18 @@ export function rideFromCsv(text) {
  * wheel, or, given `pulses` (a ride file's speed and cadence cells), one per non-empty value. Each item: {uuid, bytes: number[], t_ms} with t_ms relative to the
  * stream start (the receive time of the frame's last sample).
  */
-export function notificationStream(vf, ride, { samplesPerFrame = 1, circumferenceM = 2.13, lsbPerG = 16384, lsbPerDps = 16.4, dropFrames = [], pulses = null } = {}) {
+export function notificationStream(
+  vf,
+  ride,
+  {
+    samplesPerFrame = 1,
+    circumferenceM = 2.13,
+    lsbPerG = 16384,
+    lsbPerDps = 16.4,
+    dropFrames = [],
+    pulses = null,
+  } = {},
+) {
   const intervalUs = Math.round(1e6 / (1 / (ride.times_s[1] - ride.times_s[0])));
   const format = vf.LiveSession.encodeImuFormat(intervalUs, lsbPerG, lsbPerDps);
   const accScale = Math.fround(lsbPerG) / G;
@@ -142,8 +216,16 @@ export function notificationStream(vf, ride, { samplesPerFrame = 1, circumferenc
   for (let i = 0; i < counts.length; i += samplesPerFrame, frameIndex++) {
     const chunk = counts.slice(i, i + samplesPerFrame);
     if (dropFrames.includes(frameIndex)) continue;
-    const bytes = vf.LiveSession.encodeImuFrame(i % 65536, Math.round(ride.times_s[i] * 1e6) >>> 0, Int16Array.from(chunk.flat()));
-    items.push({ uuid: "7e1a0002-3c5d-4f6b-9a2e-5b8c0d4f6a71", bytes: [...bytes], t_ms: ride.times_s[i + chunk.length - 1] * 1000 });
+    const bytes = vf.LiveSession.encodeImuFrame(
+      i % 65536,
+      Math.round(ride.times_s[i] * 1e6) >>> 0,
+      Int16Array.from(chunk.flat()),
+    );
+    items.push({
+      uuid: "7e1a0002-3c5d-4f6b-9a2e-5b8c0d4f6a71",
+      bytes: [...bytes],
+      t_ms: ride.times_s[i + chunk.length - 1] * 1000,
+    });
     for (let k = 0; k < chunk.length; k++) sent.push(i + k);
   }
   // CSC once a second: cumulative wheel and crank revolutions with their last event times.
@@ -160,13 +242,25 @@ export function notificationStream(vf, ride, { samplesPerFrame = 1, circumferenc
     const t = ride.times_s[i];
     if (pulses) {
       // The ride file's own pulses: one speed (cadence) value per revolution, at its end.
-      if (pulses.speed_mps[i] > 0) { revs++; lastWheelEvent = t; }
-      if (pulses.cadence_rpm[i] > 0) { crankRevs++; lastCrankEvent = t; }
+      if (pulses.speed_mps[i] > 0) {
+        revs++;
+        lastWheelEvent = t;
+      }
+      if (pulses.cadence_rpm[i] > 0) {
+        crankRevs++;
+        lastCrankEvent = t;
+      }
     } else {
       dist += ride.speed_mps[i] * dt;
-      while (dist >= (revs + 1) * circumferenceM) { revs++; lastWheelEvent = t; }
+      while (dist >= (revs + 1) * circumferenceM) {
+        revs++;
+        lastWheelEvent = t;
+      }
       crankPhase += (ride.cadence_rpm[i] / 60) * dt;
-      while (crankPhase >= crankRevs + 1) { crankRevs++; lastCrankEvent = t; }
+      while (crankPhase >= crankRevs + 1) {
+        crankRevs++;
+        lastCrankEvent = t;
+      }
     }
     if (i > 0 && Math.round(t * 1000) % 1000 === 0) {
       const b = new Uint8Array(11);
@@ -176,22 +270,44 @@ export function notificationStream(vf, ride, { samplesPerFrame = 1, circumferenc
       dv.setUint16(5, Math.round(lastWheelEvent * 1024) % 65536, true);
       dv.setUint16(7, crankRevs % 65536, true);
       dv.setUint16(9, Math.round(lastCrankEvent * 1024) % 65536, true);
-      csc.push({ uuid: "00002a5b-0000-1000-8000-00805f9b34fb", bytes: [...b], t_ms: t * 1000 + 0.5, speed_mps: ride.speed_mps[i] });
+      csc.push({
+        uuid: "00002a5b-0000-1000-8000-00805f9b34fb",
+        bytes: [...b],
+        t_ms: t * 1000 + 0.5,
+        speed_mps: ride.speed_mps[i],
+      });
       // Environmental Sensing pressure (u32, 0.1 Pa) at the same 1 Hz, when the ride has it.
       const p = ride.pressure_pa?.[i];
       if (Number.isFinite(p)) {
         const pb = new Uint8Array(4);
         new DataView(pb.buffer).setUint32(0, Math.round(p * 10), true);
-        pressure.push({ uuid: "00002a6d-0000-1000-8000-00805f9b34fb", bytes: [...pb], t_ms: t * 1000 + 0.7 });
+        pressure.push({
+          uuid: "00002a6d-0000-1000-8000-00805f9b34fb",
+          bytes: [...pb],
+          t_ms: t * 1000 + 0.7,
+        });
       }
     }
   }
   const merged = [...items, ...csc, ...pressure].sort((a, b) => a.t_ms - b.t_ms);
-  return { format: [...format], items: merged, frames: items.length, csc, pressure, counts, sent, accScale: G / Math.fround(lsbPerG), gyroScale: 1 / Math.fround(lsbPerDps) };
+  return {
+    format: [...format],
+    items: merged,
+    frames: items.length,
+    csc,
+    pressure,
+    counts,
+    sent,
+    accScale: G / Math.fround(lsbPerG),
+    gyroScale: 1 / Math.fround(lsbPerDps),
+  };
 }
 
 /** Parses canonical CSV text into {header, rows: number[][] (NaN for empty cells)}. */
 export function parseCsv(text) {
   const lines = text.trim().split("\n");
-  return { header: lines[0], rows: lines.slice(1).map((l) => l.split(",").map((c) => (c === "" ? NaN : Number(c)))) };
+  return {
+    header: lines[0],
+    rows: lines.slice(1).map((l) => l.split(",").map((c) => (c === "" ? NaN : Number(c)))),
+  };
 }

@@ -16,10 +16,20 @@
 //   .drop()              the device disconnects (gattserverdisconnected)
 //   .failConnects        number of connect attempts that fail before one succeeds
 export function installMockBluetooth({ name = "veloframe IMU", services = [], values = {} } = {}) {
-  const notFound = (what) => new DOMException(`No ${what} matching UUID found on device.`, "NotFoundError");
+  const notFound = (what) =>
+    new DOMException(`No ${what} matching UUID found on device.`, "NotFoundError");
   const mock = {
-    requests: [], writes: [], reads: [], deny: null, services, values, failConnects: 0, connects: 0,
-    subscribed: new Set(), played: 0, chars: new Map(),
+    requests: [],
+    writes: [],
+    reads: [],
+    deny: null,
+    services,
+    values,
+    failConnects: 0,
+    connects: 0,
+    subscribed: new Set(),
+    played: 0,
+    chars: new Map(),
   };
   class MockCharacteristic extends EventTarget {
     constructor(service, uuid) {
@@ -36,13 +46,29 @@ export function installMockBluetooth({ name = "veloframe IMU", services = [], va
       this.value = new DataView(new Uint8Array(v).buffer);
       return this.value;
     }
-    async writeValue(bytes) { mock.writes.push({ uuid: this.uuid, bytes: [...new Uint8Array(bytes.buffer ?? bytes, bytes.byteOffset ?? 0, bytes.byteLength)] }); }
-    async writeValueWithResponse(bytes) { return this.writeValue(bytes); }
-    async startNotifications() { mock.subscribed.add(this.uuid); return this; }
-    async stopNotifications() { mock.subscribed.delete(this.uuid); return this; }
+    async writeValue(bytes) {
+      mock.writes.push({
+        uuid: this.uuid,
+        bytes: [...new Uint8Array(bytes.buffer ?? bytes, bytes.byteOffset ?? 0, bytes.byteLength)],
+      });
+    }
+    async writeValueWithResponse(bytes) {
+      return this.writeValue(bytes);
+    }
+    async startNotifications() {
+      mock.subscribed.add(this.uuid);
+      return this;
+    }
+    async stopNotifications() {
+      mock.subscribed.delete(this.uuid);
+      return this;
+    }
   }
   class MockService {
-    constructor(uuid) { this.uuid = uuid; this.isPrimary = true; }
+    constructor(uuid) {
+      this.uuid = uuid;
+      this.isPrimary = true;
+    }
     async getCharacteristic(uuid) {
       const prefix = this.uuid.startsWith("0000") ? null : this.uuid.slice(8);
       // Characteristics of the same family as the service (same 128-bit base, or SIG ones).
@@ -59,7 +85,10 @@ export function installMockBluetooth({ name = "veloframe IMU", services = [], va
     device,
     async connect() {
       mock.connects++;
-      if (mock.failConnects > 0) { mock.failConnects--; throw new DOMException("Connection failed for unknown reason.", "NetworkError"); }
+      if (mock.failConnects > 0) {
+        mock.failConnects--;
+        throw new DOMException("Connection failed for unknown reason.", "NetworkError");
+      }
       this.connected = true;
       return this;
     },
@@ -86,14 +115,20 @@ export function installMockBluetooth({ name = "veloframe IMU", services = [], va
     mock.played++;
     return true;
   };
-  mock.play = async (items, { t0_ms = performance.now(), perTick = 200, realtime = false } = {}) => {
+  mock.play = async (
+    items,
+    { t0_ms = performance.now(), perTick = 200, realtime = false } = {},
+  ) => {
     let i = 0;
     let delivered = 0;
     while (i < items.length) {
       const now = performance.now();
-      const end = realtime ? items.findIndex((it, k) => k >= i && t0_ms + it.t_ms > now) : i + perTick;
+      const end = realtime
+        ? items.findIndex((it, k) => k >= i && t0_ms + it.t_ms > now)
+        : i + perTick;
       const stop = end < 0 ? items.length : Math.min(items.length, Math.max(end, i));
-      for (; i < stop; i++) if (mock.emit(items[i].uuid, items[i].bytes, t0_ms + items[i].t_ms)) delivered++;
+      for (; i < stop; i++)
+        if (mock.emit(items[i].uuid, items[i].bytes, t0_ms + items[i].t_ms)) delivered++;
       await new Promise((ok) => setTimeout(ok, realtime ? 5 : 0));
     }
     return delivered;
@@ -102,17 +137,27 @@ export function installMockBluetooth({ name = "veloframe IMU", services = [], va
   const bluetooth = {
     async requestDevice(options) {
       mock.requests.push(JSON.parse(JSON.stringify(options)));
-      if (mock.deny === "NotFoundError") throw new DOMException("User cancelled the requestDevice() chooser.", "NotFoundError");
-      if (mock.deny === "NotAllowedError") throw new DOMException("Permission denied.", "NotAllowedError");
+      if (mock.deny === "NotFoundError")
+        throw new DOMException("User cancelled the requestDevice() chooser.", "NotFoundError");
+      if (mock.deny === "NotAllowedError")
+        throw new DOMException("Permission denied.", "NotAllowedError");
       return device;
     },
-    async getAvailability() { return true; },
+    async getAvailability() {
+      return true;
+    },
   };
-  Object.defineProperty(Navigator.prototype, "bluetooth", { get: () => bluetooth, configurable: true });
+  Object.defineProperty(Navigator.prototype, "bluetooth", {
+    get: () => bluetooth,
+    configurable: true,
+  });
   window.__mockBle = mock;
 }
 
 /** Makes navigator.bluetooth absent (as in Firefox or Safari). */
 export function removeBluetooth() {
-  Object.defineProperty(Navigator.prototype, "bluetooth", { get: () => undefined, configurable: true });
+  Object.defineProperty(Navigator.prototype, "bluetooth", {
+    get: () => undefined,
+    configurable: true,
+  });
 }
