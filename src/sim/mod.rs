@@ -3,7 +3,7 @@
 //! [`simulate`] turns a [`Scenario`] and a seed into sensor [`Sample`](crate::Sample)s and their
 //! [`Truth`]; [`simulate_with_states`] also returns the true kinematic state of every row
 //! ([`RideState`]). The physical model is described in `docs/simulator.md`:
-//! - lateral dynamics ([`lateral`]): the linearised Whipple–Carvallo benchmark bicycle
+//! - lateral dynamics (`lateral.rs`): the linearised Whipple–Carvallo benchmark bicycle
 //!   ([`bicycle`]), balanced by a speed-scheduled steer-torque rider ([`rider`]), perturbed by
 //!   cadence-locked pedalling torques, integrated with RK4 at ≤ 5 ms steps; kinematic (foot down)
 //!   below walking speed;

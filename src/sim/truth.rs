@@ -73,7 +73,7 @@ pub struct Truth {
     /// When the mounting started to change (remount scenario), s: at the first standstill (after
     /// half a second stopped) from `remount_time_fraction` of the ride on, or 180 s after that
     /// point while riding; the sensor then turns smoothly to its new mounting within
-    /// [`REMOUNT_DURATION_S`]. `None` if the ride ended first.
+    /// `mount::REMOUNT_DURATION_S`. `None` if the ride ended first.
     pub remount_time_s: Option<f64>,
     /// The mounting after the change (remount scenario), row-major.
     pub rotation_after_remount_sf_to_bf: Option<[[f64; 3]; 3]>,
