@@ -332,9 +332,12 @@ function summaryRows(r) {
     ]);
   rows.push([
     "Confidence",
-    e.orientation_uncertainty_deg != null
-      ? `± ${fmt(e.orientation_uncertainty_deg, 1)} ° (orientation uncertainty)`
-      : "–",
+    e.orientation_bound_95_deg != null
+      ? `within ${fmt(e.orientation_bound_95_deg, 1)} ° (95 %; about bike x, y, z: ` +
+        `${vec(e.orientation_bound_95_axes_deg ?? [NaN, NaN, NaN], 1)} °)`
+      : e.orientation_uncertainty_deg != null
+        ? `± ${fmt(e.orientation_uncertainty_deg, 1)} ° (orientation uncertainty)`
+        : "–",
   ]);
   const known = Array.isArray(e.acc_bias_known)
     ? e.acc_bias_known
