@@ -211,21 +211,21 @@ function onWorkerMessage(msg) {
       if (msg.replay) state.replayDone?.();
       break;
     case "calibration":
-    case "replay-file": {
-      const w = state.csvWaiters.get(msg.id);
-      state.csvWaiters.delete(msg.id);
-      w?.(msg);
-      break;
-    }
+    case "replay-file":
     case "csv": {
       const w = state.csvWaiters.get(msg.id);
       state.csvWaiters.delete(msg.id);
-      w?.(msg);
+      w?.resolve(msg);
       break;
     }
-    case "error":
+    case "error": {
+      // An error reply to a request rejects it (a failed download must not wait forever).
+      const w = msg.id != null ? state.csvWaiters.get(msg.id) : undefined;
+      state.csvWaiters.delete(msg.id);
       showError(msg.message);
+      w?.reject(new Error(msg.message));
       break;
+    }
     default:
       break;
   }
@@ -239,8 +239,8 @@ function requestCsv() {
 function ask(msg, transfer = []) {
   flushOutbox();
   const id = state.nextId++;
-  return new Promise((ok) => {
-    state.csvWaiters.set(id, ok);
+  return new Promise((resolve, reject) => {
+    state.csvWaiters.set(id, { resolve, reject });
     state.worker.postMessage({ ...msg, id }, transfer);
   });
 }
