@@ -30,6 +30,8 @@
 //!
 //! This file only declares modules and re-exports; each module documents its own part.
 #![deny(missing_docs)]
+// No function over 120 lines (clippy.toml sets the threshold).
+#![warn(clippy::too_many_lines)]
 // rust-version is 1.95 (the MSRV check's compiler), so clippy now asks for `is_multiple_of`
 // (stable since 1.87) in src/estimate, src/live and src/sim; allowed here until those are changed.
 #![allow(clippy::manual_is_multiple_of)]

@@ -15,8 +15,6 @@
 //! count and the first few locations; nothing the user gave is altered without a warning saying
 //! so. Fatal problems are [`crate::Error::Parse`] with a [`crate::Location`] and what was expected.
 
-#![warn(clippy::too_many_lines)]
-
 mod canonical;
 mod canonical_reader;
 mod canonical_write;
