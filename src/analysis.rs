@@ -205,7 +205,7 @@ pub fn altitude_profile(pressure: &SparseSeries, time_constant_s: f64) -> Sparse
     let mut out = SparseSeries::default();
     let mut state: Option<(f64, f64)> = None; // (time_s, altitude_m)
     for (&t, &p) in pressure.time_s.iter().zip(&pressure.value) {
-        if !(p.is_finite() && (20_000.0..=120_000.0).contains(&p)) {
+        if !crate::limits::is_plausible_pressure_pa(p) {
             continue;
         }
         let h = altitude_from_pressure_m(p);

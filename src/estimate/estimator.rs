@@ -28,10 +28,11 @@ use super::{Method, Settings};
 use crate::frame::{roll_pitch_yaw_deg, rows, vec3, Vec3};
 use crate::{Location, Result, Sample, Warning};
 
-/// Largest accepted accelerometer magnitude per axis, m/s² (beyond any MEMS range: a bad value).
-const MAX_ACCELEROMETER_MPS2: f64 = 2000.0;
-/// Largest accepted gyroscope magnitude per axis, deg/s.
-const MAX_GYROSCOPE_DPS: f64 = 10_000.0;
+use crate::limits::{
+    MAX_PLAUSIBLE_ACCELEROMETER_MPS2 as MAX_ACCELEROMETER_MPS2,
+    MAX_PLAUSIBLE_GYROSCOPE_DPS as MAX_GYROSCOPE_DPS,
+};
+
 /// Running gyroscope mean is used as gyroscope bias (no standstill yet) after this much data, s.
 const RUNNING_GYRO_BIAS_AFTER_S: f64 = 30.0;
 /// The sample rate is judged after this much data, s.

@@ -1,14 +1,12 @@
 //! Road slope from barometric altitude over wheel distance (paper eq. 13).
 //!
-//! Altitude from the international barometric formula `h = 44330·(1 − (p/101325)^(1/5.255))`,
+//! Altitude from the international barometric formula (`crate::atmosphere`),
 //! low-passed with a first-order filter (time constant `altitude_time_constant_s`). The slope of a
 //! constant-speed event is the altitude change over the wheel distance of the same event:
 //! `sin θ = Δh / Δs`. Sign convention here: θ > 0 uphill (the paper's α has the opposite sign).
 
-/// Altitude from pressure, m (international barometric formula).
-pub fn altitude_from_pressure_m(pressure_pa: f64) -> f64 {
-    44_330.0 * (1.0 - (pressure_pa / 101_325.0).powf(1.0 / 5.255))
-}
+pub use crate::atmosphere::altitude_from_pressure_m;
+use crate::limits::is_plausible_pressure_pa;
 
 /// Low-passed barometric altitude.
 #[derive(Debug, Clone, Copy, Default)]
@@ -20,7 +18,7 @@ pub(crate) struct AltitudeFilter {
 impl AltitudeFilter {
     /// Feeds one pressure reading; returns false when the pressure is not plausible (ignored).
     pub(crate) fn update(&mut self, time_s: f64, pressure_pa: f64, time_constant_s: f64) -> bool {
-        if !(pressure_pa.is_finite() && (20_000.0..=120_000.0).contains(&pressure_pa)) {
+        if !is_plausible_pressure_pa(pressure_pa) {
             return false;
         }
         let h = altitude_from_pressure_m(pressure_pa);
