@@ -25,6 +25,7 @@ use super::status::{Estimate, Event, EventCounts, EventKind, Snapshot, Status};
 use super::sway::{SwayAccumulator, SwayWindow};
 use super::window::{window_stats, ImuRecord};
 use super::{Method, Settings};
+use crate::error::Warnings;
 use crate::frame::{roll_pitch_yaw_deg, rows, vec3, Vec3};
 use crate::{Location, Result, Sample, Warning};
 
@@ -39,8 +40,6 @@ const RUNNING_GYRO_BIAS_AFTER_S: f64 = 30.0;
 const SAMPLE_RATE_AFTER_S: f64 = 1.0;
 /// The acceleration fit enters the solution every this many spans.
 const RESOLVE_EVERY_SPANS: u64 = 30;
-/// Most first locations kept per warning code.
-const WARNING_LOCATIONS: usize = 5;
 
 /// The slow channels: cadence and pressure as last seen.
 #[derive(Debug, Clone)]
@@ -112,7 +111,7 @@ pub struct Estimator {
     last_time_s: f64,
     samples_seen: u64,
     samples_rejected: u64,
-    warnings: Vec<Warning>,
+    warnings: Warnings,
     time_to_orientation_s: Option<f64>,
     time_to_bias_s: Option<f64>,
 }
@@ -151,7 +150,7 @@ impl Estimator {
             last_time_s: f64::NEG_INFINITY,
             samples_seen: 0,
             samples_rejected: 0,
-            warnings: Vec::new(),
+            warnings: Warnings::default(),
             time_to_orientation_s: None,
             time_to_bias_s: None,
             settings,
@@ -461,7 +460,7 @@ impl Estimator {
     }
 
     fn warnings_now(&self) -> Vec<Warning> {
-        let mut warnings = self.warnings.clone();
+        let mut warnings = self.warnings.clone().into_vec();
         if self.sums.standstill_weight == 0.0 && self.sums.n > 0.0 {
             warnings.push(Warning {
                 code: "no_standstill".into(),
@@ -529,19 +528,7 @@ impl Estimator {
             column: None,
             value: Some(value),
         };
-        if let Some(w) = self.warnings.iter_mut().find(|w| w.code == code) {
-            w.count += 1;
-            if w.first_locations.len() < WARNING_LOCATIONS {
-                w.first_locations.push(location);
-            }
-        } else {
-            self.warnings.push(Warning {
-                code: code.into(),
-                message: message.into(),
-                count: 1,
-                first_locations: vec![location],
-            });
-        }
+        self.warnings.add(code, || message.to_string(), location);
     }
 
     fn time_gap(&mut self, t: f64, gap_s: f64) {
