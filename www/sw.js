@@ -22,8 +22,10 @@ const FILES = [
   "manifest.webmanifest",
   "icons/icon-192.png",
   "icons/icon-512.png",
-  "pkg/veloframe.js",
-  "pkg/veloframe_bg.wasm",
+  "pkg/full.js",
+  "pkg/read-ride.js",
+  "pkg/wasm-full/veloframe.js",
+  "pkg/wasm-full/veloframe_bg.wasm",
   "vendor/uplot/uPlot.esm.js",
   "vendor/uplot/uPlot.min.css",
 ];

@@ -7,7 +7,7 @@ import { resolve } from "node:path";
 import { WWW } from "./harness.mjs";
 
 const minutes = Number(process.argv[2] ?? 60);
-const pkg = resolve(process.argv[3] ?? resolve(WWW, "pkg"));
+const pkg = resolve(process.argv[3] ?? resolve(WWW, "pkg", "wasm-full"));
 const vf = await import(resolve(pkg, "veloframe.js"));
 vf.initSync({ module: readFileSync(resolve(pkg, "veloframe_bg.wasm")) });
 const sim = vf.Session.simulate("commute_hills", 1n, minutes * 60);

@@ -163,7 +163,12 @@ test("offline: the service worker serves the page and the wasm module, and a rep
     cached.keys.includes(`veloframe-live-${version}`),
     `cache named by the wasm version: ${cached.keys}`,
   );
-  for (const f of ["/live.html", "/live.js", "/pkg/veloframe_bg.wasm", "/manifest.webmanifest"])
+  for (const f of [
+    "/live.html",
+    "/live.js",
+    "/pkg/wasm-full/veloframe_bg.wasm",
+    "/manifest.webmanifest",
+  ])
     assert.ok(cached.files.includes(f), `${f} not cached`);
   await context.setOffline(true);
   await page.reload();
