@@ -12,6 +12,7 @@ use super::evidence::Evidence;
 use super::remount::braking_split;
 use super::solve::{
     forward_axis, lateral_axis_from_sway, lateral_axis_paper, rotation_2d, rotation_3d,
+    tangent_basis,
 };
 use super::status::Status;
 use super::{Method, ModeChoice, Settings};
@@ -187,13 +188,7 @@ fn forward(ev: &Evidence, s: &Settings) -> Option<Forward> {
 /// estimate of isotropic 1σ `sigma_rad`.
 fn combine(out: &mut Forward, x_other: Vec3, sigma_rad: f64) {
     let x = out.x;
-    let helper = if x.x.abs() < 0.9 {
-        Vec3::x()
-    } else {
-        Vec3::y()
-    };
-    let u = x.cross(&helper).normalize();
-    let v = x.cross(&u);
+    let (u, v) = tangent_basis(&x);
     let c = &out.covariance;
     let floor = 0.05_f64.to_radians().powi(2);
     let cb = Matrix2::new(
@@ -218,13 +213,7 @@ fn combine(out: &mut Forward, x_other: Vec3, sigma_rad: f64) {
 
 /// The larger 1σ of a forward-axis covariance across the tangent plane, deg.
 fn along_max_deg(c: &nalgebra::Matrix3<f64>, x: &Vec3) -> f64 {
-    let helper = if x.x.abs() < 0.9 {
-        Vec3::x()
-    } else {
-        Vec3::y()
-    };
-    let u = x.cross(&helper).normalize();
-    let v = x.cross(&u);
+    let (u, v) = tangent_basis(&x);
     along(c, &u).max(along(c, &v)).sqrt().to_degrees()
 }
 

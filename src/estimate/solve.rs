@@ -90,13 +90,7 @@ pub(crate) fn lateral_axis_from_sway(
     windows: u64,
     gravity_sf: &Vec3,
 ) -> Option<(Vec3, f64)> {
-    let helper = if x.x.abs() < 0.9 {
-        Vec3::x()
-    } else {
-        Vec3::y()
-    };
-    let u = x.cross(&helper).normalize();
-    let v = x.cross(&u);
+    let (u, v) = tangent_basis(x);
     let m = Matrix2::new(
         u.dot(&(sway * u)),
         u.dot(&(sway * v)),
@@ -136,6 +130,17 @@ pub(crate) fn lateral_axis_from_sway(
     }
     let uncertainty = (lmin / lmax).sqrt().atan().to_degrees() / (windows.max(1) as f64).sqrt();
     Some((y, uncertainty))
+}
+
+/// Two unit vectors completing the unit vector `x` to an orthonormal basis (`x`, `u`, `v`).
+pub(crate) fn tangent_basis(x: &Vec3) -> (Vec3, Vec3) {
+    let helper = if x.x.abs() < 0.9 {
+        Vec3::x()
+    } else {
+        Vec3::y()
+    };
+    let u = x.cross(&helper).normalize();
+    (u, x.cross(&u))
 }
 
 /// Paper eq. 9: `y = ts × a_dec / |ts × a_dec|` with `a_dec = −x`.
