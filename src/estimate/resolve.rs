@@ -213,7 +213,7 @@ fn combine(out: &mut Forward, x_other: Vec3, sigma_rad: f64) {
 
 /// The larger 1σ of a forward-axis covariance across the tangent plane, deg.
 fn along_max_deg(c: &nalgebra::Matrix3<f64>, x: &Vec3) -> f64 {
-    let (u, v) = tangent_basis(&x);
+    let (u, v) = tangent_basis(x);
     along(c, &u).max(along(c, &v)).sqrt().to_degrees()
 }
 
