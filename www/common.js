@@ -1,6 +1,6 @@
 // @ts-check
 // Shared by the dashboard (main.js, plots.js) and the live page (live.js): the ride-time format,
-// the x/y/z plot colours and standard gravity.
+// the x/y/z plot colours, standard gravity and the canonical ride CSV's channels.
 
 /** Colours of the x, y and z series in every plot. */
 export const COLORS = ["#d62728", "#2ca02c", "#1f77b4"];
@@ -16,3 +16,16 @@ export function fmtTime(s) {
   const sec = (tenths - 600 * m) / 10;
   return `${s < 0 ? "-" : ""}${m}:${sec.toFixed(1).padStart(4, "0")}`;
 }
+
+/** The canonical ride CSV's channels after `time_s`, in its column order. */
+export const RIDE_CHANNELS = [
+  "acc_x_mps2",
+  "acc_y_mps2",
+  "acc_z_mps2",
+  "gyro_x_dps",
+  "gyro_y_dps",
+  "gyro_z_dps",
+  "speed_mps",
+  "cadence_rpm",
+  "pressure_pa",
+];

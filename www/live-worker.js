@@ -18,18 +18,9 @@
 //                {type: "error", message}
 import * as vf from "./pkg/full.js";
 import { replayRecords } from "./replay.js";
+import { RIDE_CHANNELS } from "./common.js";
 
-const COLUMN_NAMES = [
-  "acc_x_mps2",
-  "acc_y_mps2",
-  "acc_z_mps2",
-  "gyro_x_dps",
-  "gyro_y_dps",
-  "gyro_z_dps",
-  "speed_mps",
-  "cadence_rpm",
-  "pressure_pa",
-];
+const COLUMN_NAMES = RIDE_CHANNELS;
 
 const ready = vf.init();
 let session = null;

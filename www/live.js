@@ -6,23 +6,12 @@ import uPlot from "./vendor/uplot/uPlot.esm.js";
 import { BLE_SOURCES, BleLink, bluetoothUnavailableReason, explainBluetoothError } from "./ble.js";
 import { startMotion, startGeolocation, motionUnavailableReason } from "./phone.js";
 import { Recorder } from "./recorder.js";
-import { COLORS, fmtTime } from "./common.js";
+import { COLORS, RIDE_CHANNELS, fmtTime } from "./common.js";
 import { ScreenAwake } from "./wake-lock.js";
 import { renderReasons, renderBound } from "./reasons.js";
 
 const $ = (id) => document.getElementById(id);
-const COLUMN_NAMES = [
-  "time_s",
-  "acc_x_mps2",
-  "acc_y_mps2",
-  "acc_z_mps2",
-  "gyro_x_dps",
-  "gyro_y_dps",
-  "gyro_z_dps",
-  "speed_mps",
-  "cadence_rpm",
-  "pressure_pa",
-];
+const COLUMN_NAMES = ["time_s", ...RIDE_CHANNELS];
 /** Rows kept for the plots: the longest window at 250 Hz. */
 const CAPACITY = 120 * 250 * 2;
 const SEND_INTERVAL_MS = 50;
