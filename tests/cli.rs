@@ -2,19 +2,13 @@
 //! `apply`, and errors that say what and where.
 
 use std::path::PathBuf;
-use std::process::{Command, Output};
+use std::process::Output;
 
-fn veloframe(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_veloframe"))
-        .args(args)
-        .output()
-        .expect("the veloframe binary runs")
-}
+mod cli_support;
+use cli_support::veloframe;
 
 fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("veloframe-cli-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir.join(name)
+    cli_support::scratch("cli", name)
 }
 
 fn json(output: &Output) -> serde_json::Value {

@@ -3,19 +3,13 @@
 
 use std::io::Write;
 use std::path::PathBuf;
-use std::process::{Command, Output, Stdio};
+use std::process::{Command, Stdio};
 
-fn veloframe(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_veloframe"))
-        .args(args)
-        .output()
-        .expect("the veloframe binary runs")
-}
+mod cli_support;
+use cli_support::veloframe;
 
 fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("veloframe-batch-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir.join(name)
+    cli_support::scratch("batch", name)
 }
 
 fn simulated(name: &str, scenario: &str, seed: &str) -> String {
