@@ -10,7 +10,9 @@
 //! of rides `calibrated`, and how many were flagged as turning with the handlebar.
 //!
 //! Environment: `ONLY=a,b` limits the scenarios, `VARIANTS=a,b` the variants; `SETTINGS='{json}'`
-//! overrides estimator settings; `VERBOSE=1` prints every ride's reasons and events.
+//! overrides estimator settings; `VERBOSE=1` prints every ride's reasons and events; `JOBS=N`
+//! runs N rides at once (default: all cores); `DUMP=rides.csv` writes one row per ride and method
+//! (errors and bounds about each axis, bias error and bound) for analysis.
 
 use veloframe::estimate::{Estimate, Estimator, Method, Settings, Status};
 use veloframe::frame::{angle_between_deg, from_rows};
@@ -23,7 +25,13 @@ struct Outcome {
     /// Error rotation about bike x, y, z, deg.
     error_axes_deg: Option<[f64; 3]>,
     bound_deg: Option<f64>,
+    /// 95 % bounds about bike x, y, z, deg.
+    bound_axes_deg: Option<[f64; 3]>,
     remaining_bias_g: Option<f64>,
+    /// The largest 95 % accelerometer-bias bound, g.
+    bias_bound_g: Option<f64>,
+    brakings: u64,
+    speed_lag_s: Option<f64>,
     status: Status,
     handlebar: bool,
     time_to_orientation_s: Option<f64>,
@@ -62,7 +70,13 @@ fn evaluate(est: &Estimate, truth: &Truth) -> Outcome {
         error_deg,
         error_axes_deg,
         bound_deg: est.orientation_bound_95_deg,
+        bound_axes_deg: est.orientation_bound_95_axes_deg,
         remaining_bias_g,
+        bias_bound_g: est
+            .acc_bias_bound_95_mps2
+            .map(|b| b.iter().fold(0.0_f64, |m, v| m.max(*v)) / STANDARD_GRAVITY_MPS2),
+        brakings: est.events.braking_accepted,
+        speed_lag_s: est.speed_lag_s,
         status: est.status,
         handlebar: est.turns_with_handlebar,
         time_to_orientation_s: est.time_to_orientation_s,
@@ -213,6 +227,7 @@ fn summary_line(g: &Group) -> String {
 struct Ride {
     scenario: &'static str,
     variant: &'static str,
+    seed: u64,
     calibratable: bool,
     handlebar: bool,
     robust: Outcome,
@@ -225,8 +240,11 @@ fn filter(var: &str, name: &str) -> bool {
         .is_none_or(|o| o.split(',').any(|x| x == name))
 }
 
-fn simulate_all(minutes: f64, seeds: u64) -> Vec<Ride> {
-    let mut all = Vec::new();
+/// One ride to run: scenario, variant, seed.
+type Job = (&'static str, &'static str, Scenario, u64);
+
+fn jobs(seeds: u64) -> Vec<Job> {
+    let mut jobs = Vec::new();
     for name in Scenario::names()
         .iter()
         .copied()
@@ -242,27 +260,104 @@ fn simulate_all(minutes: f64, seeds: u64) -> Vec<Ride> {
                 continue;
             };
             for seed in 1..=seeds {
-                let ride = simulate(&scenario, seed, minutes * 60.0);
-                let (_, robust) = run(Method::Robust, &ride);
-                let (_, paper) = run(Method::Paper, &ride);
-                println!(
-                    "{name:<16} {:<16} {seed:>3} | {} | {}",
-                    variant.name,
-                    cell(&robust),
-                    cell(&paper)
-                );
-                all.push(Ride {
-                    scenario: name,
-                    variant: variant.name,
-                    calibratable: ride.truth.expected_calibratable,
-                    handlebar: ride.truth.mount == "handlebar",
-                    robust,
-                    paper,
-                });
+                jobs.push((name, variant.name, scenario.clone(), seed));
             }
         }
     }
+    jobs
+}
+
+fn run_job(job: &Job, minutes: f64) -> Ride {
+    let (name, variant, scenario, seed) = job;
+    let ride = simulate(scenario, *seed, minutes * 60.0);
+    let (_, robust) = run(Method::Robust, &ride);
+    let (_, paper) = run(Method::Paper, &ride);
+    Ride {
+        scenario: name,
+        variant,
+        seed: *seed,
+        calibratable: ride.truth.expected_calibratable,
+        handlebar: ride.truth.mount == "handlebar",
+        robust,
+        paper,
+    }
+}
+
+/// Runs every ride on `JOBS` threads (default: all cores), in the order of [`jobs`].
+fn simulate_all(minutes: f64, seeds: u64) -> Vec<Ride> {
+    let jobs = jobs(seeds);
+    let threads = std::env::var("JOBS")
+        .ok()
+        .and_then(|j| j.parse().ok())
+        .or_else(|| std::thread::available_parallelism().ok().map(usize::from))
+        .unwrap_or(1)
+        .max(1);
+    let next = std::sync::atomic::AtomicUsize::new(0);
+    let done = std::sync::Mutex::new(Vec::new());
+    std::thread::scope(|scope| {
+        for _ in 0..threads {
+            scope.spawn(|| loop {
+                let i = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                let Some(job) = jobs.get(i) else { break };
+                let ride = run_job(job, minutes);
+                done.lock().expect("no panics").push((i, ride));
+            });
+        }
+    });
+    let mut done = done.into_inner().expect("no panics");
+    done.sort_by_key(|(i, _)| *i);
+    let all: Vec<Ride> = done.into_iter().map(|(_, r)| r).collect();
+    for r in &all {
+        println!(
+            "{:<16} {:<16} {:>3} | {} | {}",
+            r.scenario,
+            r.variant,
+            r.seed,
+            cell(&r.robust),
+            cell(&r.paper)
+        );
+    }
     all
+}
+
+/// Writes one CSV row per ride and method to the file named by `DUMP`.
+fn dump(all: &[Ride]) -> std::io::Result<()> {
+    let Some(path) = std::env::var_os("DUMP") else {
+        return Ok(());
+    };
+    let mut out = String::from(
+        "scenario,variant,seed,rigid,method,status,error_deg,error_x_deg,error_y_deg,error_z_deg,\
+         bound_deg,bound_x_deg,bound_y_deg,bound_z_deg,bias_error_g,bias_bound_g,brakings,speed_lag_s,handlebar\n",
+    );
+    let opt = |v: Option<f64>| v.map(|x| format!("{x:.4}")).unwrap_or_default();
+    for r in all {
+        for (method, o) in [("robust", &r.robust), ("paper", &r.paper)] {
+            let e = o.error_axes_deg.map_or([None; 3], |a| a.map(Some));
+            let b = o.bound_axes_deg.map_or([None; 3], |a| a.map(Some));
+            out += &format!(
+                "{},{},{},{},{method},{:?},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
+                r.scenario,
+                r.variant,
+                r.seed,
+                r.calibratable && !r.handlebar,
+                o.status,
+                opt(o.error_deg),
+                opt(e[0]),
+                opt(e[1]),
+                opt(e[2]),
+                opt(o.bound_deg),
+                opt(b[0]),
+                opt(b[1]),
+                opt(b[2]),
+                opt(o.remaining_bias_g),
+                opt(o.bias_bound_g),
+                o.brakings,
+                opt(o.speed_lag_s),
+                o.handlebar,
+            );
+        }
+    }
+    std::fs::write(path, out)
 }
 
 fn pick(r: &Ride, method: Method) -> &Outcome {
@@ -314,6 +409,9 @@ fn main() {
     println!("veloframe accuracy benchmark: scenarios × variants × seeds 1..={seeds} × {minutes} min, both methods");
     println!("per ride: error° [about bike x y z] ±bound95 bias_g t_orient status");
     let all = simulate_all(minutes, seeds);
+    if let Err(e) = dump(&all) {
+        eprintln!("DUMP: {e}");
+    }
     let header = format!(
         "{:<16} {:<6} | {:>6} {:>6} | {:>5} {:>5} {:>5} | {:>5} | {:>6} {:>7} | {:>5} | {:>5} |",
         "group",
