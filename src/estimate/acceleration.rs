@@ -13,7 +13,11 @@
 //! of the fitted coefficient, never its direction; noise in `u` (pulse timing, GPS) does the same.
 //! Spans with fast rotation (beyond [`MAX_RATE_DPS`]) are left out.
 
-use nalgebra::Matrix3;
+use std::ops::{Add, Sub};
+
+use nalgebra::{Matrix3, Matrix4, SMatrix, SVector};
+
+use super::blocks::{Blocks, MIN_BLOCKS};
 
 use super::speed::SpeedUpdate;
 use crate::frame::Vec3;
@@ -83,72 +87,251 @@ impl SpanCutter {
     }
 }
 
-/// The sums of the fit of `m` on `(1, u, h)`.
-#[derive(Debug, Clone, Default)]
-pub(crate) struct AccelerationFit {
-    /// Σ pᵀp with p = (1, u, h).
-    ptp: Matrix3<f64>,
-    /// Σ p mᵀ (rows: 1, u, h; columns: sensor x, y, z).
-    ptm: Matrix3<f64>,
+/// The regressors of one span: `(1, u, h, u²)`.
+type Regressors = SVector<f64, 4>;
+
+/// The sums of the fit of `m` on `(1, u, h, u²)` over some spans.
+#[derive(Debug, Clone, Copy, Default)]
+struct Sums {
+    /// Σ pᵀp with p = (1, u, h, u²).
+    ptp: Matrix4<f64>,
+    /// Σ p mᵀ (rows: 1, u, h, u²; columns: sensor x, y, z).
+    ptm: SMatrix<f64, 4, 3>,
     /// Σ m mᵀ.
     mtm: Matrix3<f64>,
-    pub spans: u64,
+    n: f64,
 }
 
-/// The fitted forward axis, with its covariance (sensor frame, rad²) and the spans behind it.
-pub(crate) struct FittedAxis {
-    pub x_sf: Vec3,
-    pub covariance: Matrix3<f64>,
-    pub spans: u64,
-}
-
-impl AccelerationFit {
-    /// Adds one span's mean specific force `m` (sensor frame) and mean rate (deg/s, bias removed).
-    pub(crate) fn add(&mut self, span: &Span, m: Vec3, rate_dps: Vec3, gravity_sf: &Vec3) {
-        if rate_dps.norm() > MAX_RATE_DPS || gravity_sf.norm() == 0.0 {
-            return;
-        }
-        let g = STANDARD_GRAVITY_MPS2;
-        let yaw_rad_s = rate_dps.dot(&gravity_sf.normalize()).to_radians();
-        let lateral = span.speed_mps * yaw_rad_s;
-        let h = (g * g + lateral * lateral).sqrt() - g;
-        let p = Vec3::new(1.0, span.acceleration_mps2, h);
+impl Sums {
+    fn push(&mut self, p: &Regressors, m: &Vec3) {
         self.ptp += p * p.transpose();
         self.ptm += p * m.transpose();
         self.mtm += m * m.transpose();
-        self.spans += 1;
+        self.n += 1.0;
+    }
+
+    /// The least-squares coefficients (rows: 1, u, h, u²) and the inverse normal matrix.
+    fn solve(&self) -> Option<(SMatrix<f64, 4, 3>, Matrix4<f64>)> {
+        // A ride with no turning leaves h ≈ 0: regularise it so the fit stays defined.
+        let ridge = Matrix4::from_diagonal(&Regressors::new(0.0, 0.0, 1e-6, 1e-6)) * self.n;
+        let inverse = (self.ptp + ridge).try_inverse()?;
+        Some((inverse * self.ptm, inverse))
+    }
+
+    /// The unit forward axis of these sums (the direction of the `u` coefficient).
+    fn direction(&self) -> Option<Vec3> {
+        let (beta, _) = self.solve()?;
+        beta.row(1).transpose().try_normalize(1e-12)
+    }
+}
+
+impl Add for Sums {
+    type Output = Sums;
+    fn add(self, o: Sums) -> Sums {
+        Sums {
+            ptp: self.ptp + o.ptp,
+            ptm: self.ptm + o.ptm,
+            mtm: self.mtm + o.mtm,
+            n: self.n + o.n,
+        }
+    }
+}
+
+impl Sub for Sums {
+    type Output = Sums;
+    fn sub(self, o: Sums) -> Sums {
+        Sums {
+            ptp: self.ptp - o.ptp,
+            ptm: self.ptm - o.ptm,
+            mtm: self.mtm - o.mtm,
+            n: self.n - o.n,
+        }
+    }
+}
+
+/// The fit of `m` on `(1, u, h)` over every span at one speedometer lag, kept per block of
+/// minute for the jackknife.
+#[derive(Debug, Clone, Default)]
+struct LagFit {
+    total: Sums,
+    blocks: Blocks<Sums>,
+}
+
+/// The fitted forward axis, with its covariance (sensor frame, rad²) and the independent blocks
+/// behind it (degrees of freedom + 1).
+pub(crate) struct FittedAxis {
+    pub x_sf: Vec3,
+    pub covariance: Matrix3<f64>,
+    pub blocks: usize,
+}
+
+impl LagFit {
+    /// Adds one span's regressors `p = (1, u, h)` and mean specific force `m` (sensor frame).
+    fn add(&mut self, span: &Span, p: &Regressors, m: &Vec3) {
+        let mut one = Sums::default();
+        one.push(p, m);
+        self.total = self.total + one;
+        self.blocks.add(span.start_s, &one);
+    }
+
+    /// Sum of squared residuals of the fit, (m/s²)².
+    fn residual_sum(&self) -> Option<f64> {
+        let (beta, _) = self.total.solve()?;
+        Some((self.total.mtm - beta.transpose() * self.total.ptm).trace())
     }
 
     /// The forward axis, once there are enough spans with enough spread of the acceleration.
-    pub(crate) fn axis(&self) -> Option<FittedAxis> {
-        let n = self.spans as f64;
+    fn axis(&self) -> Option<FittedAxis> {
+        let t = &self.total;
+        let n = t.n;
         if n < MIN_SPANS {
             return None;
         }
-        let mean_u = self.ptp[(0, 1)] / n;
-        let var_u = self.ptp[(1, 1)] / n - mean_u * mean_u;
+        let mean_u = t.ptp[(0, 1)] / n;
+        let var_u = t.ptp[(1, 1)] / n - mean_u * mean_u;
         if var_u < MIN_U_STD_MPS2 * MIN_U_STD_MPS2 {
             return None;
         }
-        // A ride with no turning leaves h ≈ 0: regularise it so the fit stays defined.
-        let ridge = Matrix3::from_diagonal(&Vec3::new(0.0, 0.0, 1e-6 * n));
-        let inverse = (self.ptp + ridge).try_inverse()?;
-        let beta = inverse * self.ptm;
+        let (beta, inverse) = t.solve()?;
         let slope = beta.row(1).transpose();
         let length = slope.norm();
         if !LENGTH_RANGE.contains(&length) {
             return None;
         }
-        // Residual covariance: Σ (m − βᵀp)(m − βᵀp)ᵀ = mtm − βᵀ·ptm (least-squares identity).
-        let residual = (self.mtm - beta.transpose() * self.ptm) / (n - 3.0).max(1.0);
         let x = slope / length;
         let project = Matrix3::identity() - x * x.transpose();
-        let var_slope = inverse[(1, 1)];
-        let covariance = project * residual * project * (var_slope / (length * length));
+        // Residual covariance: Σ (m − βᵀp)(m − βᵀp)ᵀ = mtm − βᵀ·ptm (least-squares identity).
+        let residual = (t.mtm - beta.transpose() * t.ptm) / (n - 4.0).max(1.0);
+        let independent = project * residual * project * (inverse[(1, 1)] / (length * length));
+        let (covariance, blocks) = match self.jackknife(&x) {
+            // The larger of the two along every direction: the residuals' covariance is the
+            // floor that a lucky jackknife must not undercut.
+            Some(jack) => (larger(&jack, &independent), self.blocks.len()),
+            None => (independent, self.blocks.len().max(2)),
+        };
         Some(FittedAxis {
             x_sf: x,
             covariance,
-            spans: self.spans,
+            blocks,
         })
     }
+
+    /// Delete-one-block jackknife covariance of the axis `x` (tangent plane, rad²).
+    fn jackknife(&self, x: &Vec3) -> Option<Matrix3<f64>> {
+        let b = self.blocks.len();
+        if b < MIN_BLOCKS {
+            return None;
+        }
+        let project = Matrix3::identity() - x * x.transpose();
+        // One pass, no allocation: Σ d and Σ d dᵀ of the tangent deviations.
+        let (mut sum, mut outer) = (Vec3::zeros(), Matrix3::zeros());
+        for rest in self.blocks.leave_one_out(&self.total) {
+            let d = rest.direction()?;
+            let d = project * (if d.dot(x) < 0.0 { -d } else { d });
+            sum += d;
+            outer += d * d.transpose();
+        }
+        let mean = sum / b as f64;
+        let scatter = outer - mean * sum.transpose();
+        Some(scatter * ((b as f64 - 1.0) / b as f64))
+    }
+}
+
+/// Speedometer lags tried, s. A wheel sensor's speed belongs to the middle of its last revolution
+/// (no lag once centred); GPS speed arrives 0.3–1.5 s late, and a phone or a display may smooth it.
+/// A braking seen that late points its steady window into the braking itself.
+pub(crate) const LAGS_S: [f64; 9] = [0.0, 0.25, 0.5, 0.75, 1.0, 1.25, 1.5, 1.75, 2.0];
+
+/// Least likelihood ratio (≈ χ² with one degree of freedom under "no lag") for a lag other than
+/// 0: far beyond what the choice among eight lags gives by chance (p < 10⁻⁴ each).
+const LAG_EVIDENCE: f64 = 20.0;
+
+/// One span's accelerometer at one lag: mean specific force and mean rate (deg/s, bias removed),
+/// sensor frame.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct LaggedMeans {
+    pub specific_force_mps2: Vec3,
+    pub rate_dps: Vec3,
+}
+
+/// The fit over every span at each lag of [`LAGS_S`]; the lag whose residuals are smallest is the
+/// speedometer's.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct AccelerationFit {
+    fits: [LagFit; LAGS_S.len()],
+    pub spans: u64,
+}
+
+impl AccelerationFit {
+    /// Adds one span with the accelerometer at every lag (`means[k]` at `LAGS_S[k]`).
+    pub(crate) fn add(&mut self, span: &Span, means: &[LaggedMeans], gravity_sf: &Vec3) {
+        let fast = means.iter().any(|m| m.rate_dps.norm() > MAX_RATE_DPS);
+        if fast || means.len() != LAGS_S.len() || gravity_sf.norm() == 0.0 {
+            return;
+        }
+        let g = STANDARD_GRAVITY_MPS2;
+        let up = gravity_sf.normalize();
+        for (fit, m) in self.fits.iter_mut().zip(means) {
+            let lateral = span.speed_mps * m.rate_dps.dot(&up).to_radians();
+            let h = (g * g + lateral * lateral).sqrt() - g;
+            let u = span.acceleration_mps2;
+            let p = Regressors::new(1.0, u, h, u * u);
+            fit.add(span, &p, &m.specific_force_mps2);
+        }
+        self.spans += 1;
+    }
+
+    /// The index of the best lag, once there are enough spans (else lag 0). A lag other than 0
+    /// must explain the accelerometer clearly better: its likelihood ratio against lag 0,
+    /// `n·ln(RSS₀ / RSS)`, above [`LAG_EVIDENCE`] — noise alone (a rough road) must not move the
+    /// windows of a wheel sensor's brakings.
+    fn best(&self) -> usize {
+        let n = self.spans as f64;
+        if n < MIN_SPANS {
+            return 0;
+        }
+        let Some(rss0) = self.fits[0].residual_sum() else {
+            return 0;
+        };
+        let mut best = (0, rss0);
+        for (k, fit) in self.fits.iter().enumerate().skip(1) {
+            if let Some(rss) = fit.residual_sum() {
+                if rss < best.1 {
+                    best = (k, rss);
+                }
+            }
+        }
+        let ratio = n * (rss0 / best.1).ln();
+        if ratio > LAG_EVIDENCE {
+            best.0
+        } else {
+            0
+        }
+    }
+
+    /// The speedometer's lag behind the accelerometer, s (0 until the fit has enough spans).
+    pub(crate) fn lag_s(&self) -> f64 {
+        LAGS_S[self.best()]
+    }
+
+    /// The speedometer's lag, once the fit has enough spans to tell.
+    pub(crate) fn found_lag_s(&self) -> Option<f64> {
+        ((self.spans as f64) >= MIN_SPANS).then(|| self.lag_s())
+    }
+
+    /// The forward axis at the speedometer's lag.
+    pub(crate) fn axis(&self) -> Option<FittedAxis> {
+        self.fits[self.best()].axis()
+    }
+}
+
+/// A covariance at least as large as both `a` and `b` along their principal directions.
+fn larger(a: &Matrix3<f64>, b: &Matrix3<f64>) -> Matrix3<f64> {
+    let eigen = (a + b).symmetric_eigen();
+    let v = eigen.eigenvectors;
+    let d = Vec3::from_fn(|i, _| {
+        let e = v.column(i).into_owned();
+        e.dot(&(a * e)).max(e.dot(&(b * e)))
+    });
+    v * Matrix3::from_diagonal(&d) * v.transpose()
 }

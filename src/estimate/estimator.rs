@@ -8,7 +8,7 @@
 
 use std::collections::BTreeMap;
 
-use super::acceleration::{Span, SpanCutter};
+use super::acceleration::{LaggedMeans, Span, SpanCutter, LAGS_S};
 use super::bias::{expected_specific_force, ConstantSpeedDetector};
 use super::braking::{braking_vector, BrakingCandidate, BrakingDetector};
 use super::evidence::{Evidence, SwayAmplitude};
@@ -316,19 +316,26 @@ impl Estimator {
     /// Adds a speed-change span to the acceleration fit; the solution follows every
     /// [`RESOLVE_EVERY_SPANS`] spans (the other events resolve at once).
     fn evaluate_span(&mut self, span: &Span) {
-        let Some(stats) = window_stats(&self.ring, span.start_s, span.end_s, self.gyro_bias())
-        else {
+        let gyro_bias = self.gyro_bias();
+        let mut means = [None; LAGS_S.len()];
+        for (m, lag) in means.iter_mut().zip(LAGS_S) {
+            *m = window_stats(&self.ring, span.start_s - lag, span.end_s - lag, gyro_bias).map(
+                |w| LaggedMeans {
+                    specific_force_mps2: w.mean_accelerometer_mps2,
+                    rate_dps: w.mean_rate_dps,
+                },
+            );
+        }
+        if means.iter().any(Option::is_none) {
             return;
-        };
+        }
+        let means = means.map(|m| m.expect("checked above"));
         let gravity = self.gravity_sf();
         let fit = &mut self.evidence.acceleration;
-        fit.add(
-            span,
-            stats.mean_accelerometer_mps2,
-            stats.mean_rate_dps,
-            &gravity,
-        );
-        if fit.spans % RESOLVE_EVERY_SPANS == 0 && self.solution.rotation.is_some() {
+        let before = fit.spans;
+        fit.add(span, &means, &gravity);
+        let added = fit.spans > before;
+        if added && fit.spans % RESOLVE_EVERY_SPANS == 0 && self.solution.rotation.is_some() {
             self.resolve();
         }
     }
@@ -453,6 +460,9 @@ impl Estimator {
             events: self.event_counts(),
             time_to_orientation_s: self.time_to_orientation_s,
             time_to_bias_s: self.time_to_bias_s,
+            speed_lag_s: (self.settings.method == Method::Robust)
+                .then(|| self.evidence.acceleration.found_lag_s())
+                .flatten(),
             samples_seen: self.samples_seen,
             samples_rejected: self.samples_rejected,
             warnings: self.warnings_now(),
@@ -548,7 +558,20 @@ impl Estimator {
 
     fn evaluate_braking(&mut self, c: BrakingCandidate) {
         let gb = self.gyro_bias();
-        let outcome = braking_vector(&self.ring, &c, gb, &self.settings);
+        // A late speedometer (GPS) sees the braking late: take the accelerometer where it was.
+        // (The paper's method stays the paper's: no lag.)
+        let lag = if self.settings.method == Method::Robust {
+            self.evidence.acceleration.lag_s()
+        } else {
+            0.0
+        };
+        let lagged = BrakingCandidate {
+            steady_start_s: c.steady_start_s - lag,
+            start_s: c.start_s - lag,
+            end_s: c.end_s - lag,
+            ..c
+        };
+        let outcome = braking_vector(&self.ring, &lagged, gb, &self.settings);
         let mut event = Event {
             kind: EventKind::Braking,
             start_s: c.start_s,
@@ -661,7 +684,8 @@ impl Estimator {
             return;
         }
         let amplitude = SwayAmplitude { re: w.re, im: w.im };
-        self.evidence.add_sway(amplitude, w.end_s - w.start_s);
+        self.evidence
+            .add_sway(amplitude, w.start_s, w.end_s - w.start_s);
         let axis = match s.method {
             Method::Paper => self.paper_tip_steer(w.tip_steer_paper),
             Method::Robust => principal_axis(&amplitude),

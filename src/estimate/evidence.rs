@@ -5,6 +5,7 @@ use nalgebra::{Matrix3, SMatrix, SVector};
 
 use super::acceleration::AccelerationFit;
 use super::bias::BiasState;
+use super::blocks::Blocks;
 use super::handlebar::HandlebarCheck;
 use super::solve::{BrakingVector, ForwardAxis};
 use crate::frame::Vec3;
@@ -42,6 +43,8 @@ pub(crate) struct Evidence {
     pub sway_fourth: SMatrix<f64, 9, 9>,
     /// Accepted sway windows.
     pub sway_windows: u64,
+    /// The sway matrix per block of time, for the jackknife of the lateral axis.
+    pub sway_blocks: Blocks<Matrix3<f64>>,
     /// Seconds of accepted sway windows.
     pub sway_duration_s: f64,
     /// Paper method: Σ of the sign-aligned unit tip-steer vectors (eq. 6).
@@ -63,9 +66,10 @@ impl Evidence {
         }
     }
 
-    /// Adds an accepted sway window.
-    pub(crate) fn add_sway(&mut self, amplitude: SwayAmplitude, duration_s: f64) {
+    /// Adds an accepted sway window that started at `start_s`.
+    pub(crate) fn add_sway(&mut self, amplitude: SwayAmplitude, start_s: f64, duration_s: f64) {
         let m = amplitude.matrix();
+        self.sway_blocks.add(start_s, &m);
         let v = SVector::<f64, 9>::from_column_slice(m.as_slice());
         self.sway_matrix += m;
         self.sway_fourth += v * v.transpose();

@@ -21,6 +21,7 @@
 
 mod acceleration;
 mod bias;
+mod blocks;
 mod bound;
 mod braking;
 mod estimator;

@@ -5,6 +5,7 @@
 use nalgebra::{Matrix2, Rotation3, Vector2};
 
 use super::bias::sensor_axes_known;
+use super::blocks::{jackknife_variance, MIN_BLOCKS};
 use super::bound::{
     along, forward_covariance, lateral_variance, norm_quantile_95, student_factor, Z_95,
 };
@@ -160,10 +161,15 @@ fn forward(ev: &Evidence, s: &Settings) -> Option<Forward> {
     // The fit over every speed change holds the brakings too, and far more: it replaces the
     // braking consensus once it agrees with it (the consensus still guards rigidity).
     if let Some(fit) = ev.acceleration.axis() {
-        if fit.x_sf.angle(&out.x).to_degrees() <= FIT_AGREEMENT_DEG {
+        // Agreement within 5°, or within the consensus's own 95 % bound when that is wider (a
+        // few brakings on a rough road scatter by more than the fit over every span).
+        let consensus_bound_deg = along_max_deg(&out.covariance, &out.x)
+            * Z_95
+            * student_factor(out.brakings.saturating_sub(1));
+        if fit.x_sf.angle(&out.x).to_degrees() <= FIT_AGREEMENT_DEG.max(consensus_bound_deg) {
             out.x = fit.x_sf;
             out.covariance = fit.covariance;
-            out.brakings = out.brakings.max(fit.spans as usize);
+            out.brakings = fit.blocks;
         }
     }
     if !s.slope_forward_axis {
@@ -259,14 +265,14 @@ fn orientation(ev: &Evidence, ctx: &Context, fwd: &Forward, sol: &mut Solution) 
         // solution's roll and yaw scatter say how sure that is.
         let assume = s.mode == ModeChoice::TwoD;
         let roll = (!assume)
-            .then(|| three_d.map(|(r3, _)| roll_sigma(ev, &r3)))
+            .then(|| three_d.map(|(r3, _)| roll_sigma(ev, ctx, &r3)))
             .flatten();
         bounds(sol, ev, ctx, fwd, &r, roll.unwrap_or(0.0), assume);
     } else if let Some((r, u)) = three_d {
         sol.rotation = Some(r);
         sol.uncertainty_deg = Some(x_u.hypot(u));
         let roll = if s.method == Method::Robust {
-            roll_sigma(ev, &r)
+            roll_sigma(ev, ctx, &r)
         } else {
             u.to_radians()
         };
@@ -281,13 +287,36 @@ fn paper_lateral_spread(ev: &Evidence) -> f64 {
     spread / n.sqrt()
 }
 
-/// 1σ of the roll about bike x, rad, from the sway windows.
-fn roll_sigma(ev: &Evidence, r: &Rotation3<f64>) -> f64 {
+/// 1σ of the roll about bike x, rad: from the sway windows' scatter, or from the delete-one-block
+/// jackknife of the lateral axis when that is larger (windows close in time share errors).
+fn roll_sigma(ev: &Evidence, ctx: &Context, r: &Rotation3<f64>) -> f64 {
     let m = r.matrix();
     let (x, y) = (m.row(0).transpose(), m.row(1).transpose());
-    lateral_variance(&x, &y, &ev.sway_matrix, &ev.sway_fourth, ev.sway_windows)
-        .map(f64::sqrt)
-        .unwrap_or(std::f64::consts::FRAC_PI_4)
+    let Some(independent) =
+        lateral_variance(&x, &y, &ev.sway_matrix, &ev.sway_fourth, ev.sway_windows)
+    else {
+        return std::f64::consts::FRAC_PI_4;
+    };
+    independent.max(roll_jackknife(ev, ctx, &x, &y)).sqrt()
+}
+
+/// Jackknife variance (rad²) of the lateral axis's angle about `x`, over blocks of sway windows.
+fn roll_jackknife(ev: &Evidence, ctx: &Context, x: &Vec3, y: &Vec3) -> f64 {
+    if ev.sway_blocks.len() < MIN_BLOCKS {
+        return 0.0;
+    }
+    let angles = ev
+        .sway_blocks
+        .leave_one_out(&ev.sway_matrix)
+        .filter_map(|rest| {
+            let (yb, _) = lateral_axis_from_sway(x, &rest, ev.sway_windows, &ctx.gravity_sf)?;
+            let yb = if yb.dot(y) < 0.0 { -yb } else { yb };
+            Some(y.cross(&yb).dot(x).atan2(y.dot(&yb)))
+        });
+    match jackknife_variance(angles) {
+        Some((variance, n)) if n >= MIN_BLOCKS => variance,
+        _ => 0.0,
+    }
 }
 
 /// The 95 % bounds about bike x, y, z and the geodesic one.
@@ -304,7 +333,12 @@ fn bounds(
     let (y, z) = (m.row(1).transpose(), m.row(2).transpose());
     let floor = ctx.settings.orientation_bound_floor_deg;
     let braking_dof = fwd.brakings.saturating_sub(1);
-    let sway_dof = (ev.sway_windows as usize).saturating_sub(1);
+    // The jackknife's blocks are the independent units once there are enough of them.
+    let sway_units = match ev.sway_blocks.len() {
+        b if b >= MIN_BLOCKS => b,
+        _ => ev.sway_windows as usize,
+    };
+    let sway_dof = sway_units.saturating_sub(1);
     let axis = |variance_rad2: f64, dof: usize, skip: bool| {
         if skip {
             0.0

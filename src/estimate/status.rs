@@ -228,6 +228,11 @@ pub struct Estimate {
     pub time_to_orientation_s: Option<f64>,
     /// Ride time when accelerometer-bias estimates first became available on all axes, s.
     pub time_to_bias_s: Option<f64>,
+    /// How late the speedometer's speed is against the accelerometer, s, as the fit over every
+    /// speed change found it (0 for a wheel sensor; GPS speed is typically 0.3–1.5 s late); `None`
+    /// until the fit has enough spans. Brakings are taken that much earlier.
+    #[serde(default)]
+    pub speed_lag_s: Option<f64>,
     /// Samples given to the estimator.
     pub samples_seen: u64,
     /// Samples flagged as unusable (not finite, time not increasing) and skipped.
