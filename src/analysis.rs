@@ -473,9 +473,9 @@ impl Calibration {
         })?;
         let mut c = Calibration::new(rotation, e.acc_bias_sf_mps2, e.gyro_bias_sf_dps)?;
         c.acc_bias_known = e.acc_bias_known;
-        c.mode = e.mode.clone();
+        c.mode = e.mode.name().to_string();
         c.status = e.status.name().to_string();
-        c.method = e.method.clone();
+        c.method = e.method.name().to_string();
         c.mounting_angle_2d_deg = e.mounting_angle_2d_deg;
         c.orientation_uncertainty_deg = e.orientation_uncertainty_deg;
         c.turns_with_handlebar = Some(e.turns_with_handlebar);

@@ -5,6 +5,36 @@
 //! bike-frame vectors: `m_BF = R · m_SF`. Rows of `R` are the bike axes written in sensor coordinates.
 
 use nalgebra::{Matrix3, Rotation3, Unit, Vector3};
+use serde::{Deserialize, Serialize};
+
+/// The shape of a mounting: a rotation about the bike's y axis only (`"2d"`, a sensor in the motor
+/// unit) or any rotation (`"3d"`). The estimate's `mode` and the simulator truth's `mode`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+pub enum Mode {
+    /// `R = R_y(θ)`: sensor y is bike y.
+    #[serde(rename = "2d")]
+    TwoD,
+    /// A general rotation.
+    #[default]
+    #[serde(rename = "3d")]
+    ThreeD,
+}
+
+impl Mode {
+    /// `"2d"` or `"3d"`, as serialised.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Mode::TwoD => "2d",
+            Mode::ThreeD => "3d",
+        }
+    }
+}
+
+impl std::fmt::Display for Mode {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
 
 /// Standard gravity, m/s² (the value the sensors' `g` unit is defined by).
 pub const STANDARD_GRAVITY_MPS2: f64 = 9.806_65;

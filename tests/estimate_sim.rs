@@ -1,7 +1,7 @@
 //! The estimator on short simulated rides (veloframe::sim), asserting accuracy bounds.
 
 use veloframe::estimate::{Estimate, Estimator, Settings, Status};
-use veloframe::frame::{angle_between_deg, from_rows};
+use veloframe::frame::{angle_between_deg, from_rows, Mode};
 use veloframe::sim::{simulate, Scenario, SimulatedRide};
 use veloframe::STANDARD_GRAVITY_MPS2;
 
@@ -27,7 +27,7 @@ fn commute_ride_gives_orientation_and_biases() {
     let est = estimate(&ride);
     let err = orientation_error_deg(&est, &ride);
     assert!(err < 2.5, "orientation error {err}°");
-    assert_eq!(est.mode, "3d");
+    assert_eq!(est.mode, Mode::ThreeD);
     assert!(matches!(
         est.status,
         Status::OrientationFound | Status::Calibrated
@@ -54,7 +54,7 @@ fn commute_ride_gives_orientation_and_biases() {
 fn motor_unit_is_found_in_2d() {
     let ride = ride("motor_2d", 1, 300.0);
     let est = estimate(&ride);
-    assert_eq!(est.mode, "2d", "{:?}", est.reasons);
+    assert_eq!(est.mode, Mode::TwoD, "{:?}", est.reasons);
     let err = orientation_error_deg(&est, &ride);
     assert!(err < 1.0, "2D error {err}°");
     assert!(est.mounting_angle_2d_deg.is_some());

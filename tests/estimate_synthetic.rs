@@ -1,7 +1,7 @@
 //! End-to-end checks of the estimator on a hand-made synthetic ride (independent of the simulator):
 //! known mounting and biases, brakings, pedalling sway, standstills, hills with a barometer.
 
-use veloframe::estimate::{Estimator, Method, ModeChoice, Settings, Status};
+use veloframe::estimate::{Estimator, Method, Mode, ModeChoice, Settings, Status};
 use veloframe::frame::{angle_between_deg, from_roll_pitch_yaw_deg, from_rows, Vec3};
 use veloframe::{Sample, STANDARD_GRAVITY_MPS2};
 
@@ -136,7 +136,7 @@ fn rigid_3d_mount_is_found_with_biases() {
             est.events
         );
         assert!(est.events.standstills >= 5, "{:?}", est.events);
-        assert_eq!(est.mode, "3d");
+        assert_eq!(est.mode, Mode::ThreeD);
         if method == Method::Robust {
             assert!(err < 1.5, "robust orientation error {err}°");
             let b = max_bias_error_g(est.acc_bias_sf_mps2, ride.acc_bias);
@@ -175,7 +175,7 @@ fn motor_unit_mount_is_detected_as_2d() {
     let ride = ride([0.0, 30.0, 0.0], Vec3::new(0.3, 0.2, -0.4), 8, true, 11);
     let e = run(&ride, Settings::default());
     let est = e.estimate();
-    assert_eq!(est.mode, "2d");
+    assert_eq!(est.mode, Mode::TwoD);
     let theta = est.mounting_angle_2d_deg.unwrap();
     assert!((theta - 30.0).abs() < 1.0, "{theta}");
     let forced = run(
@@ -201,7 +201,7 @@ fn no_braking_means_no_orientation() {
         "{:?}",
         est.reasons
     );
-    assert!(est.events.tip_steer_windows > 20);
+    assert!(est.events.sway_windows > 20);
 }
 
 #[test]

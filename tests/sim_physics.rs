@@ -283,7 +283,7 @@ fn handlebar_mount_turns_about_the_tilted_steer_axis() {
 #[test]
 fn motor_mount_is_planar_and_remount_changes_half_way() {
     let motor = simulate(&scenario("motor_2d"), 9, 10.0);
-    assert_eq!(motor.truth.mode, "2d");
+    assert_eq!(motor.truth.mode, veloframe::frame::Mode::TwoD);
     let r = motor.truth.rotation_sf_to_bf;
     assert!((r[1][1] - 1.0).abs() < 1e-12 && r[0][1].abs() < 1e-12 && r[1][2].abs() < 1e-12);
 
@@ -494,7 +494,7 @@ fn truth_round_trips_through_json_and_jitter_keeps_time_increasing() {
     assert!(close(&back.acc_bias_sf_mps2, &ride.truth.acc_bias_sf_mps2));
     assert!(close(&back.gyro_bias_sf_dps, &ride.truth.gyro_bias_sf_dps));
     assert_eq!(back.remount_time_s, ride.truth.remount_time_s);
-    assert_eq!((back.mount.as_str(), back.mode.as_str()), ("remount", "3d"));
+    assert_eq!((back.mount.as_str(), back.mode.name()), ("remount", "3d"));
     assert_eq!(back.parameters.mount, s.mount);
     assert_eq!(back.braking_events.len(), ride.truth.braking_events.len());
     let jittered = ride

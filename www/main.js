@@ -364,7 +364,7 @@ function summaryRows(r) {
   const ev = e.events ?? {};
   rows.push([
     "Events",
-    `braking ${ev.braking_accepted ?? 0} accepted / ${ev.braking_rejected ?? 0} rejected, pedalling windows ${ev.tip_steer_windows ?? 0}, constant speed ${ev.constant_speed_events ?? 0}, standstills ${ev.standstills ?? 0}`,
+    `braking ${ev.braking_accepted ?? 0} accepted / ${ev.braking_rejected ?? 0} rejected, sway windows ${ev.tip_steer_windows ?? 0}, constant speed ${ev.constant_speed_events ?? 0}, standstills ${ev.standstills ?? 0}`,
   ]);
   rows.push([
     "Samples used",
@@ -515,7 +515,7 @@ function renderEvents(events, all = false) {
     tr.tabIndex = 0;
     const cells = [
       [`${fmtTime(e.start_s)}–${fmtTime(e.end_s)}`, "num"],
-      [e.kind.replaceAll("_", " ")],
+      [kindLabel(e.kind)],
       [e.accepted ? "accepted" : "rejected"],
       [e.reason ?? ""],
       [e.vector_sf ? vec(e.vector_sf, 2) : "–", "num"],
@@ -545,9 +545,19 @@ function renderEvents(events, all = false) {
   $("events").tBodies[0].replaceChildren(...rows);
 }
 
+/**
+ * An event kind in words ("tip_steer_window", the JSON's name, is a sway window).
+ * @param {string} kind
+ * @returns {string}
+ */
+function kindLabel(kind) {
+  return kind === "tip_steer_window" ? "sway window" : kind.replaceAll("_", " ");
+}
+
 function fillWindowPicker(r) {
   const pick = $("window-pick");
-  const windows = r.events.filter((e) => /tip|steer|pedal/i.test(e.kind));
+  // A sway window's kind is "tip_steer_window" (the JSON keeps the paper's word for the sway).
+  const windows = r.events.filter((e) => e.kind === "tip_steer_window");
   pick.replaceChildren(
     new Option("start time below", ""),
     ...windows
@@ -555,7 +565,7 @@ function fillWindowPicker(r) {
       .map(
         (e) =>
           new Option(
-            `${e.kind.replaceAll("_", " ")} ${fmtTime(e.start_s)}${e.accepted ? "" : " (rejected)"}`,
+            `${kindLabel(e.kind)} ${fmtTime(e.start_s)}${e.accepted ? "" : " (rejected)"}`,
             String(e.start_s),
           ),
       ),

@@ -10,6 +10,7 @@
 
 use super::ring::Ring;
 use super::speed::SpeedUpdate;
+use super::status::Rejection;
 use super::window::{braking_stats, BrakingStats, ImuRecord};
 use super::{Method, Settings};
 use crate::frame::Vec3;
@@ -26,7 +27,7 @@ pub(crate) struct BrakingCandidate {
     /// Speed-derived mean deceleration over the braking, m/s² (positive).
     pub deceleration_mps2: f64,
     /// Why the speed data alone rules it out (no steady speed before).
-    pub speed_problem: Option<&'static str>,
+    pub speed_problem: Option<Rejection>,
 }
 
 /// Streaming braking detector.
@@ -125,15 +126,15 @@ impl BrakingDetector {
                 break;
             }
             if !u.acceleration_mps2.is_finite() {
-                problem = Some("no steady speed before braking");
+                problem = Some(Rejection::NoSteadySpeed);
                 break;
             }
         }
         if problem.is_none() && !covered {
-            problem = Some("no steady speed before braking");
+            problem = Some(Rejection::NoSteadySpeed);
         }
         if problem.is_none() && vmax - vmin > band {
-            problem = Some("speed not steady before braking");
+            problem = Some(Rejection::SpeedNotSteady);
         }
         Some(BrakingCandidate {
             steady_start_s: start.time_s - shift - window,
@@ -150,7 +151,7 @@ impl BrakingDetector {
 /// without numbers, and the reason in words).
 pub(crate) struct BrakingOutcome {
     pub vector: Option<Vec3>,
-    pub rejection: Option<(&'static str, String)>,
+    pub rejection: Option<(Rejection, String)>,
 }
 
 /// `a_dec = m_II − m_I` with the robust method's pitch correction, and the checks: steady speed
@@ -162,10 +163,10 @@ pub(crate) fn braking_vector(
     s: &Settings,
 ) -> BrakingOutcome {
     let Some(st) = braking_stats(ring, c.steady_start_s, c.start_s, c.end_s, gyro_bias_dps) else {
-        let key = "braking longer than the sample buffer";
+        let key = Rejection::BrakingLongerThanBuffer;
         return BrakingOutcome {
             vector: None,
-            rejection: Some((key, key.to_string())),
+            rejection: Some((key, key.name().to_string())),
         };
     };
     let a = corrected_deceleration(&st, s.method);
@@ -197,7 +198,7 @@ fn braking_rejection(
     c: &BrakingCandidate,
     a: Vec3,
     s: &Settings,
-) -> Option<(&'static str, String)> {
+) -> Option<(Rejection, String)> {
     let turn = st.mean_rate_dps.norm();
     let rotation_deg = st.attitude_change_rad.norm().to_degrees();
     let ratio = a.norm() / c.deceleration_mps2;
@@ -207,13 +208,13 @@ fn braking_rejection(
         s.braking_max_rotation_deg
     };
     if let Some(problem) = c.speed_problem {
-        Some((problem, problem.to_string()))
+        Some((problem, problem.name().to_string()))
     } else if turn > s.braking_max_turn_rate_dps {
         let reason = format!("turning during braking ({turn:.1} °/s)");
-        Some(("turning during braking", reason))
+        Some((Rejection::TurningDuringBraking, reason))
     } else if rotation_deg > max_rotation_deg {
         let reason = format!("orientation changed by {rotation_deg:.1}° during braking");
-        Some(("orientation changed during braking", reason))
+        Some((Rejection::OrientationChanged, reason))
     } else if !(ratio <= s.braking_magnitude_ratio_max
         && ratio >= 1.0 / s.braking_magnitude_ratio_max)
     {
@@ -222,7 +223,7 @@ fn braking_rejection(
             a.norm(),
             c.deceleration_mps2
         );
-        Some(("deceleration disagrees with wheel speed", reason))
+        Some((Rejection::DecelerationDisagrees, reason))
     } else {
         None
     }
@@ -298,9 +299,6 @@ mod tests {
         };
         let found = brakings(profile, 20.0);
         assert_eq!(found.len(), 1);
-        assert_eq!(
-            found[0].speed_problem,
-            Some("speed not steady before braking")
-        );
+        assert_eq!(found[0].speed_problem, Some(Rejection::SpeedNotSteady));
     }
 }

@@ -21,12 +21,12 @@ use super::slope::{grade_sine, AltitudeFilter};
 use super::solve::BrakingVector;
 use super::speed::{SpeedTracker, SpeedUpdate};
 use super::standstill::{StandstillDetector, StandstillRun};
-use super::status::{Estimate, Event, EventCounts, EventKind, Snapshot, Status};
+use super::status::{Estimate, Event, EventCounts, EventKind, Rejection, Snapshot, Status};
 use super::sway::{SwayAccumulator, SwayWindow};
 use super::window::{window_stats, ImuRecord};
 use super::{Method, Settings};
 use crate::error::Warnings;
-use crate::frame::{roll_pitch_yaw_deg, rows, vec3, Vec3};
+use crate::frame::{roll_pitch_yaw_deg, rows, vec3, Mode, Vec3};
 use crate::{Location, Result, Sample, Warning};
 
 use crate::limits::{
@@ -65,22 +65,22 @@ struct Sums {
 #[derive(Debug, Clone, Default)]
 struct EventLog {
     events: Vec<Event>,
-    rejections: BTreeMap<String, u64>,
+    rejections: BTreeMap<Rejection, u64>,
     braking_rejected_at_detection: u64,
     constant_speed_events: u64,
     standstills: u64,
 }
 
 impl EventLog {
-    fn add(&mut self, event: Event, rejection_key: Option<&str>) -> usize {
-        if let Some(key) = rejection_key {
-            *self.rejections.entry(key.to_string()).or_insert(0) += 1;
+    fn add(&mut self, event: Event, rejection: Option<Rejection>) -> usize {
+        if let Some(key) = rejection {
+            *self.rejections.entry(key).or_insert(0) += 1;
         }
         self.events.push(event);
         self.events.len() - 1
     }
 
-    fn reject(&mut self, mut event: Event, key: &str, reason: String) {
+    fn reject(&mut self, mut event: Event, key: Rejection, reason: String) {
         event.reason = Some(reason);
         self.add(event, Some(key));
     }
@@ -435,8 +435,8 @@ impl Estimator {
             status: sol.status,
             reasons: details.iter().map(|r| r.message.clone()).collect(),
             reason_details: details,
-            mode: if sol.is_2d { "2d" } else { "3d" }.to_string(),
-            method: self.settings.method.name().to_string(),
+            mode: if sol.is_2d { Mode::TwoD } else { Mode::ThreeD },
+            method: self.settings.method,
             rotation_sf_to_bf: sol.rotation.as_ref().map(rows),
             roll_pitch_yaw_deg: sol.rotation.as_ref().map(roll_pitch_yaw_deg),
             mounting_angle_2d_deg: sol.angle_2d_deg,
@@ -484,12 +484,12 @@ impl Estimator {
         let accepted = self.evidence.accepted_brakings as u64;
         let outliers = self.evidence.brakings.len() as u64 - accepted;
         if outliers > 0 {
-            rejections.insert("braking outlier against consensus".into(), outliers);
+            rejections.insert(Rejection::BrakingOutlier, outliers);
         }
         EventCounts {
             braking_accepted: accepted,
             braking_rejected: self.log.braking_rejected_at_detection + outliers,
-            tip_steer_windows: self.evidence.sway_windows,
+            sway_windows: self.evidence.sway_windows,
             constant_speed_events: self.log.constant_speed_events,
             standstills: self.log.standstills,
             rejections,
@@ -570,7 +570,7 @@ impl Estimator {
             }
             (rejection, _) => {
                 let (key, reason) =
-                    rejection.unwrap_or(("braking without a vector", String::new()));
+                    rejection.unwrap_or((Rejection::BrakingWithoutVector, String::new()));
                 self.log.braking_rejected_at_detection += 1;
                 self.log.reject(event, key, reason);
             }
@@ -601,27 +601,30 @@ impl Estimator {
             vector_sf: None,
         };
         let Some(stats) = stats else {
-            let key = "constant-speed event longer than the sample buffer";
-            self.log.reject(event, key, key.into());
+            let key = Rejection::ConstantSpeedLongerThanBuffer;
+            self.log.reject(event, key, key.name().into());
             return;
         };
         let m = stats.mean_accelerometer_mps2;
         event.vector_sf = Some([m.x, m.y, m.z]);
         let turn = stats.mean_rate_dps.norm();
         if turn > s.constant_speed_max_turn_rate_dps {
-            self.log
-                .reject(event, "turning", format!("turning ({turn:.1} °/s)"));
+            self.log.reject(
+                event,
+                Rejection::Turning,
+                format!("turning ({turn:.1} °/s)"),
+            );
             return;
         }
         let (Some(h0), Some(h1)) = (start.altitude_m, end.altitude_m) else {
-            let key = "no barometer: slope unknown";
-            self.log.reject(event, key, key.into());
+            let key = Rejection::NoBarometer;
+            self.log.reject(event, key, key.name().into());
             return;
         };
         let Some(grade) = grade_sine(start.distance_m, h0, end.distance_m, h1, s.max_road_grade)
         else {
-            let key = "implausible road grade";
-            self.log.reject(event, key, key.into());
+            let key = Rejection::ImplausibleGrade;
+            self.log.reject(event, key, key.name().into());
             return;
         };
         let duration = end.time_s - start.time_s;
@@ -642,7 +645,7 @@ impl Estimator {
         let s = &self.settings;
         let turn = (w.mean_gyroscope_dps - self.gyro_bias()).norm();
         let event = Event {
-            kind: EventKind::TipSteerWindow,
+            kind: EventKind::SwayWindow,
             start_s: w.start_s,
             end_s: w.end_s,
             accepted: false,
@@ -650,20 +653,23 @@ impl Estimator {
             vector_sf: None,
         };
         if turn > s.sway_max_turn_rate_dps {
-            self.log
-                .reject(event, "turning", format!("turning ({turn:.1} °/s)"));
+            self.log.reject(
+                event,
+                Rejection::Turning,
+                format!("turning ({turn:.1} °/s)"),
+            );
             return;
         }
         if w.cadence_variation > s.sway_max_cadence_variation {
             let percent = 100.0 * w.cadence_variation;
             let reason = format!("cadence not steady (varies by {percent:.0} %)");
-            self.log.reject(event, "cadence not steady", reason);
+            self.log.reject(event, Rejection::CadenceNotSteady, reason);
             return;
         }
         let amplitude = SwayAmplitude { re: w.re, im: w.im };
         self.evidence.add_sway(amplitude, w.end_s - w.start_s);
         let axis = match s.method {
-            Method::Paper => self.paper_tip_steer(w.tip_steer_paper),
+            Method::Paper => self.paper_sway_axis(w.sway_paper),
             Method::Robust => principal_axis(&amplitude),
         };
         self.log.add(
@@ -685,16 +691,16 @@ impl Estimator {
         self.resolve();
     }
 
-    /// Paper eq. 6 vector, sign-aligned with the running sum.
-    fn paper_tip_steer(&mut self, ts: Vec3) -> Option<Vec3> {
+    /// Paper eq. 6 vector (the paper's "tip-steer"), sign-aligned with the running sum.
+    fn paper_sway_axis(&mut self, ts: Vec3) -> Option<Vec3> {
         if ts.norm() == 0.0 {
             return None;
         }
         let mut unit = ts.normalize();
-        if unit.dot(&self.evidence.tip_steer_sum) < 0.0 {
+        if unit.dot(&self.evidence.paper_sway_sum) < 0.0 {
             unit = -unit;
         }
-        self.evidence.tip_steer_sum += unit;
+        self.evidence.paper_sway_sum += unit;
         Some(unit)
     }
 
@@ -732,14 +738,14 @@ impl Estimator {
         let message = "the sensor's orientation changed (remounted): calibration restarted";
         self.push_warning("mounting_changed", message, note);
         let dropped = self.evidence.restart(keep_from);
-        let before = "before the sensor was remounted";
+        let before = Rejection::BeforeRemount;
         for v in &dropped {
             if let Some(e) = self.log.events.get_mut(v.event_index) {
                 e.accepted = false;
-                e.reason = Some(before.into());
+                e.reason = Some(before.name().into());
             }
         }
-        *self.log.rejections.entry(before.into()).or_insert(0) += dropped.len() as u64;
+        *self.log.rejections.entry(before).or_insert(0) += dropped.len() as u64;
         self.log.braking_rejected_at_detection += dropped.len() as u64;
         for v in &self.evidence.brakings {
             if let Some(e) = self.log.events.get_mut(v.event_index) {

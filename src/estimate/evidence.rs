@@ -44,8 +44,8 @@ pub(crate) struct Evidence {
     pub sway_windows: u64,
     /// Seconds of accepted sway windows.
     pub sway_duration_s: f64,
-    /// Paper method: Σ of the sign-aligned unit tip-steer vectors (eq. 6).
-    pub tip_steer_sum: Vec3,
+    /// Paper method: Σ of the sign-aligned unit sway vectors (eq. 6, the paper's "tip-steer").
+    pub paper_sway_sum: Vec3,
     /// Constant-speed and pedalling sums for the biases.
     pub bias: BiasState,
     /// The fit of the specific force on the speedometer's acceleration over every span.

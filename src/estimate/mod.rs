@@ -7,7 +7,7 @@
 //! - [`speed`](self) — reed-switch speed updates, distance, timeouts.
 //! - acceleration — the forward axis fitted over every speed change of the ride.
 //! - braking — deceleration vectors `a_dec = m_II − m_I` (eqs. 3–5).
-//! - sway — tip-steer / sway plane at the cadence frequency (eq. 6).
+//! - sway — the sway plane at the cadence frequency (eq. 6; the paper's "tip-steer").
 //! - standstill — gyroscope bias.
 //! - slope, bias — road grade from the barometer (eq. 13) and accelerometer biases (eq. 14).
 //! - solve — rotation from the event vectors (eqs. 7–11); resolve — from all the evidence to the
@@ -39,8 +39,11 @@ mod status;
 mod sway;
 mod window;
 
+pub use crate::frame::Mode;
 pub use estimator::Estimator;
 pub use handlebar::MountDiagnostics;
 pub use settings::{Method, ModeChoice, Settings};
 pub use slope::altitude_from_pressure_m;
-pub use status::{Estimate, Event, EventCounts, EventKind, Reason, ReasonCode, Snapshot, Status};
+pub use status::{
+    Estimate, Event, EventCounts, EventKind, Reason, ReasonCode, Rejection, Snapshot, Status,
+};

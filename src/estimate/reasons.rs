@@ -109,7 +109,7 @@ fn pedalling(i: &Inputs, out: &mut Vec<Reason>) {
         return;
     }
     let windows = i.evidence.sway_windows;
-    let need_windows = u64::from(s.calibrated_min_tip_steer_windows);
+    let need_windows = u64::from(s.calibrated_min_sway_windows);
     if i.solution.is_2d || windows >= need_windows {
         return;
     }

@@ -221,13 +221,13 @@ fn along_max_deg(c: &nalgebra::Matrix3<f64>, x: &Vec3) -> f64 {
 fn orientation(ev: &Evidence, ctx: &Context, fwd: &Forward, sol: &mut Solution) {
     let s = ctx.settings;
     let x = fwd.x;
-    let enough_sway = ev.sway_windows >= u64::from(s.orientation_min_tip_steer_windows);
+    let enough_sway = ev.sway_windows >= u64::from(s.orientation_min_sway_windows);
     let lateral = if !enough_sway {
         None
     } else if s.method == Method::Robust {
         lateral_axis_from_sway(&x, &ev.sway_matrix, ev.sway_windows, &ctx.gravity_sf)
     } else {
-        lateral_axis_paper(&x, &ev.tip_steer_sum).map(|y| (y, paper_lateral_spread(ev)))
+        lateral_axis_paper(&x, &ev.paper_sway_sum).map(|y| (y, paper_lateral_spread(ev)))
     };
     let three_d = lateral
         .map(|(y, u)| (rotation_3d(&x, &y, &ctx.gravity_sf), u))
@@ -276,7 +276,7 @@ fn orientation(ev: &Evidence, ctx: &Context, fwd: &Forward, sol: &mut Solution) 
 
 fn paper_lateral_spread(ev: &Evidence) -> f64 {
     let n = ev.sway_windows as f64;
-    let resultant = (ev.tip_steer_sum.norm() / n).min(1.0);
+    let resultant = (ev.paper_sway_sum.norm() / n).min(1.0);
     let spread = (2.0 * (1.0 - resultant)).sqrt().asin().to_degrees();
     spread / n.sqrt()
 }
@@ -381,7 +381,7 @@ fn status(ev: &Evidence, ctx: &Context, sol: &Solution) -> Status {
     } else {
         1.0
     };
-    let three_d_ok = sol.is_2d || ev.sway_windows >= u64::from(s.calibrated_min_tip_steer_windows);
+    let three_d_ok = sol.is_2d || ev.sway_windows >= u64::from(s.calibrated_min_sway_windows);
     let bound_ok = sol
         .bound_deg
         .is_some_and(|b| b <= s.calibrated_max_orientation_bound_95_deg * slack);

@@ -15,9 +15,15 @@ pub enum Method {
     /// re-rotated with the current orientation.
     #[default]
     Robust,
-    /// Faithful to Schnee et al. 2020: eq. 6 tip-steer vector with four sign variants,
+    /// Faithful to Schnee et al. 2020: eq. 6 sway ("tip-steer") vector with four sign variants,
     /// `y = ts × a_dec` (eq. 9), proportional bias feedback with gains β and η.
     Paper,
+}
+
+impl std::fmt::Display for Method {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
 }
 
 impl Method {
@@ -93,7 +99,7 @@ pub struct Settings {
     /// Robust method: braking vectors farther than this from the consensus are outliers, deg.
     /// Default 8.
     pub braking_outlier_cone_deg: f64,
-    /// Tip-steer (sway) analysis window, s (paper: 300 samples at 100 Hz). Default 3.0.
+    /// Sway analysis window, s (paper: 300 samples at 100 Hz). Default 3.0.
     pub sway_window_s: f64,
     /// Lowest cadence for a sway window, rpm. Default 20.
     pub sway_min_cadence_rpm: f64,
@@ -134,12 +140,23 @@ pub struct Settings {
     pub bias_gain_eta: f64,
     /// Accepted brakings needed before an orientation is reported. Default 1.
     pub orientation_min_braking_events: u32,
-    /// Sway windows needed before a 3D orientation is reported. Default 3.
-    pub orientation_min_tip_steer_windows: u32,
+    /// Sway windows needed before a 3D orientation is reported. Default 3. (Settings key
+    /// `orientation_min_tip_steer_windows`, as it always was; `orientation_min_sway_windows` is
+    /// read too.)
+    #[serde(
+        rename = "orientation_min_tip_steer_windows",
+        alias = "orientation_min_sway_windows"
+    )]
+    pub orientation_min_sway_windows: u32,
     /// Status "calibrated" needs at least this many accepted brakings. Default 3.
     pub calibrated_min_braking_events: u32,
-    /// Status "calibrated" needs at least this many sway windows. Default 20.
-    pub calibrated_min_tip_steer_windows: u32,
+    /// Status "calibrated" needs at least this many sway windows. Default 20. (Settings key
+    /// `calibrated_min_tip_steer_windows`; `calibrated_min_sway_windows` is read too.)
+    #[serde(
+        rename = "calibrated_min_tip_steer_windows",
+        alias = "calibrated_min_sway_windows"
+    )]
+    pub calibrated_min_sway_windows: u32,
     /// Status "calibrated" needs at least this many constant-speed events. Default 10.
     pub calibrated_min_constant_speed_events: u32,
     /// Status "calibrated" needs the orientation uncertainty below this, deg. Default 2.0.
@@ -232,9 +249,9 @@ impl Default for Settings {
             bias_gain_beta: 0.2,
             bias_gain_eta: 0.2,
             orientation_min_braking_events: 1,
-            orientation_min_tip_steer_windows: 3,
+            orientation_min_sway_windows: 3,
             calibrated_min_braking_events: 3,
-            calibrated_min_tip_steer_windows: 20,
+            calibrated_min_sway_windows: 20,
             calibrated_min_constant_speed_events: 10,
             calibrated_max_orientation_uncertainty_deg: 2.0,
             calibrated_max_orientation_bound_95_deg: 1.5,

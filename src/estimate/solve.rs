@@ -143,10 +143,10 @@ pub(crate) fn tangent_basis(x: &Vec3) -> (Vec3, Vec3) {
     (u, x.cross(&u))
 }
 
-/// Paper eq. 9: `y = ts × a_dec / |ts × a_dec|` with `a_dec = −x`.
-pub(crate) fn lateral_axis_paper(x: &Vec3, tip_steer: &Vec3) -> Option<Vec3> {
-    let y = tip_steer.cross(&(-x));
-    (y.norm() > 1e-9 * tip_steer.norm().max(1e-300)).then(|| y.normalize())
+/// Paper eq. 9: `y = ts × a_dec / |ts × a_dec|` with `a_dec = −x` (`ts`: the sway vector).
+pub(crate) fn lateral_axis_paper(x: &Vec3, sway: &Vec3) -> Option<Vec3> {
+    let y = sway.cross(&(-x));
+    (y.norm() > 1e-9 * sway.norm().max(1e-300)).then(|| y.normalize())
 }
 
 /// Eqs. 10–11 with the sign fixed by gravity: `z = x × y`; when z points against the long-run mean

@@ -4,6 +4,8 @@ use std::collections::BTreeMap;
 
 use serde::{Deserialize, Serialize};
 
+use super::Method;
+use crate::frame::Mode;
 use crate::Warning;
 
 /// How far the calibration has come.
@@ -19,6 +21,12 @@ pub enum Status {
     Calibrated,
     /// The data shows the mount is not rigid (or otherwise cannot be calibrated); see reasons.
     NotCalibratable,
+}
+
+impl std::fmt::Display for Status {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
 }
 
 impl Status {
@@ -112,6 +120,103 @@ impl Reason {
     }
 }
 
+/// Why an event was not used: the keys of `EventCounts::rejections`, serialised as the words
+/// they always were (the JSON's contract). The variants are in the byte order of those words, so
+/// the map's key order in the JSON is the order it had with string keys (a test checks it).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
+pub enum Rejection {
+    /// A braking accepted before a remount (its vector belongs to the old mounting).
+    #[serde(rename = "before the sensor was remounted")]
+    BeforeRemount,
+    /// The braking did not fit in the sample ring.
+    #[serde(rename = "braking longer than the sample buffer")]
+    BrakingLongerThanBuffer,
+    /// The braking's vector is too far from the consensus of the others (robust method).
+    #[serde(rename = "braking outlier against consensus")]
+    BrakingOutlier,
+    /// No deceleration vector could be taken.
+    #[serde(rename = "braking without a vector")]
+    BrakingWithoutVector,
+    /// A sway window whose cadence varied too much.
+    #[serde(rename = "cadence not steady")]
+    CadenceNotSteady,
+    /// The constant-speed event did not fit in the sample ring.
+    #[serde(rename = "constant-speed event longer than the sample buffer")]
+    ConstantSpeedLongerThanBuffer,
+    /// The accelerometer's deceleration and the wheel speed's disagree.
+    #[serde(rename = "deceleration disagrees with wheel speed")]
+    DecelerationDisagrees,
+    /// The barometer's grade is beyond `max_road_grade`.
+    #[serde(rename = "implausible road grade")]
+    ImplausibleGrade,
+    /// A constant-speed event without a barometer (the slope is unknown).
+    #[serde(rename = "no barometer: slope unknown")]
+    NoBarometer,
+    /// No speed samples covered the steady window before the braking.
+    #[serde(rename = "no steady speed before braking")]
+    NoSteadySpeed,
+    /// The gyroscope saw the attitude change during the braking.
+    #[serde(rename = "orientation changed during braking")]
+    OrientationChanged,
+    /// The speed varied too much in the steady window before the braking.
+    #[serde(rename = "speed not steady before braking")]
+    SpeedNotSteady,
+    /// A constant-speed event or a sway window in a turn.
+    #[serde(rename = "turning")]
+    Turning,
+    /// A braking in a turn.
+    #[serde(rename = "turning during braking")]
+    TurningDuringBraking,
+}
+
+impl Rejection {
+    /// Every rejection, in the order of their names.
+    pub const ALL: [Rejection; 14] = [
+        Rejection::BeforeRemount,
+        Rejection::BrakingLongerThanBuffer,
+        Rejection::BrakingOutlier,
+        Rejection::BrakingWithoutVector,
+        Rejection::CadenceNotSteady,
+        Rejection::ConstantSpeedLongerThanBuffer,
+        Rejection::DecelerationDisagrees,
+        Rejection::ImplausibleGrade,
+        Rejection::NoBarometer,
+        Rejection::NoSteadySpeed,
+        Rejection::OrientationChanged,
+        Rejection::SpeedNotSteady,
+        Rejection::Turning,
+        Rejection::TurningDuringBraking,
+    ];
+
+    /// The words, as serialised (the key in `rejections`).
+    pub fn name(&self) -> &'static str {
+        match self {
+            Rejection::BeforeRemount => "before the sensor was remounted",
+            Rejection::BrakingLongerThanBuffer => "braking longer than the sample buffer",
+            Rejection::BrakingOutlier => "braking outlier against consensus",
+            Rejection::BrakingWithoutVector => "braking without a vector",
+            Rejection::CadenceNotSteady => "cadence not steady",
+            Rejection::ConstantSpeedLongerThanBuffer => {
+                "constant-speed event longer than the sample buffer"
+            }
+            Rejection::DecelerationDisagrees => "deceleration disagrees with wheel speed",
+            Rejection::ImplausibleGrade => "implausible road grade",
+            Rejection::NoBarometer => "no barometer: slope unknown",
+            Rejection::NoSteadySpeed => "no steady speed before braking",
+            Rejection::OrientationChanged => "orientation changed during braking",
+            Rejection::SpeedNotSteady => "speed not steady before braking",
+            Rejection::Turning => "turning",
+            Rejection::TurningDuringBraking => "turning during braking",
+        }
+    }
+}
+
+impl std::fmt::Display for Rejection {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
 /// Counts of detected events.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize, Default)]
 pub struct EventCounts {
@@ -119,14 +224,15 @@ pub struct EventCounts {
     pub braking_accepted: u64,
     /// Brakings that were detected but not used (see `rejections`).
     pub braking_rejected: u64,
-    /// Pedalling windows analysed for the tip-steer (sway) motion.
-    pub tip_steer_windows: u64,
+    /// Pedalling windows analysed for the sway (JSON key `tip_steer_windows`, as it always was).
+    #[serde(rename = "tip_steer_windows")]
+    pub sway_windows: u64,
     /// Constant-speed events used for the bias.
     pub constant_speed_events: u64,
     /// Standstills used for the gyroscope bias.
     pub standstills: u64,
-    /// Rejected events by reason (the reason's leading words, without numbers).
-    pub rejections: BTreeMap<String, u64>,
+    /// Rejected events by reason (serialised as the reason's words, in their byte order).
+    pub rejections: BTreeMap<Rejection, u64>,
 }
 
 /// The kind of a detected event.
@@ -135,8 +241,10 @@ pub struct EventCounts {
 pub enum EventKind {
     /// A braking (deceleration vector, eqs. 3–5).
     Braking,
-    /// A pedalling window analysed for the tip-steer motion (eq. 6).
-    TipSteerWindow,
+    /// A pedalling window analysed for the sway (eq. 6; the paper's "tip-steer"), serialised as
+    /// `"tip_steer_window"` as it always was.
+    #[serde(rename = "tip_steer_window")]
+    SwayWindow,
     /// A stretch of constant speed (bias event, eq. 14).
     ConstantSpeed,
     /// The bike standing still (gyroscope bias).
@@ -157,7 +265,7 @@ pub struct Event {
     /// Why it was rejected (or a note), in words.
     pub reason: Option<String>,
     /// The vector it gave, sensor frame: deceleration vector a_dec (m/s²) for a braking, unit
-    /// tip-steer axis for a sway window, mean accelerometer (m/s²) for a constant-speed event, mean
+    /// sway axis for a sway window, mean accelerometer (m/s²) for a constant-speed event, mean
     /// gyroscope (deg/s) for a standstill.
     pub vector_sf: Option<[f64; 3]>,
 }
@@ -190,9 +298,9 @@ pub struct Estimate {
     /// applies, how much of what is still needed has been seen.
     pub reason_details: Vec<Reason>,
     /// `"2d"` or `"3d"`.
-    pub mode: String,
+    pub mode: Mode,
     /// `"robust"` or `"paper"`.
-    pub method: String,
+    pub method: Method,
     /// Rotation sensor→bike, row-major (`m_BF = R·m_SF`), `None` while unknown.
     pub rotation_sf_to_bf: Option<[[f64; 3]; 3]>,
     /// `frame::roll_pitch_yaw_deg` of the rotation, deg.
@@ -234,4 +342,62 @@ pub struct Estimate {
     pub samples_rejected: u64,
     /// Problems found in the input (time gaps, flagged samples).
     pub warnings: Vec<Warning>,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rejections_serialise_as_their_words_in_the_order_string_keys_had() {
+        for r in Rejection::ALL {
+            assert_eq!(
+                serde_json::to_string(&r).unwrap(),
+                format!("\"{}\"", r.name())
+            );
+            let back: Rejection = serde_json::from_str(&format!("\"{r}\"")).unwrap();
+            assert_eq!(back, r);
+        }
+        // The enum's order is the byte order of the words…
+        let mut by_name = Rejection::ALL;
+        by_name.sort_by_key(|r| r.name());
+        assert_eq!(by_name, Rejection::ALL);
+        let mut by_enum = Rejection::ALL;
+        by_enum.sort();
+        assert_eq!(by_enum, Rejection::ALL);
+        // …so the JSON map is the one string keys gave, key order included.
+        let typed: BTreeMap<Rejection, u64> = Rejection::ALL
+            .iter()
+            .rev()
+            .enumerate()
+            .map(|(i, &r)| (r, i as u64))
+            .collect();
+        let words: BTreeMap<String, u64> = typed
+            .iter()
+            .map(|(r, &n)| (r.name().to_string(), n))
+            .collect();
+        assert_eq!(
+            serde_json::to_string(&typed).unwrap(),
+            serde_json::to_string(&words).unwrap()
+        );
+        let back: BTreeMap<Rejection, u64> =
+            serde_json::from_str(&serde_json::to_string(&words).unwrap()).unwrap();
+        assert_eq!(back, typed);
+    }
+
+    #[test]
+    fn mode_and_method_serialise_as_before() {
+        assert_eq!(serde_json::to_string(&Mode::TwoD).unwrap(), "\"2d\"");
+        assert_eq!(serde_json::to_string(&Mode::ThreeD).unwrap(), "\"3d\"");
+        assert_eq!(
+            serde_json::to_string(&Method::Robust).unwrap(),
+            "\"robust\""
+        );
+        assert_eq!(serde_json::to_string(&Method::Paper).unwrap(), "\"paper\"");
+        for m in [Mode::TwoD, Mode::ThreeD] {
+            assert_eq!(serde_json::to_string(&m).unwrap(), format!("\"{m}\""));
+        }
+        let kind = serde_json::to_string(&EventKind::SwayWindow).unwrap();
+        assert_eq!(kind, "\"tip_steer_window\"");
+    }
 }

@@ -1,4 +1,4 @@
-//! Tip-steer (lateral sway) analysis of pedalling windows (paper §3.2, eq. 6).
+//! Sway analysis of pedalling windows (paper §3.2, eq. 6; the paper calls the sway "tip-steer").
 //!
 //! While pedalling, the bike rolls and steers at the cadence frequency; both rotations are about
 //! axes in the bike x–z plane. Each window of `sway_window_s` gives:
@@ -30,7 +30,7 @@ pub(crate) struct SwayWindow {
     /// Imaginary part of the cadence-frequency amplitude, deg/s.
     pub im: Vec3,
     /// Paper eq. 6 vector with the chosen sign variant.
-    pub tip_steer_paper: Vec3,
+    pub sway_paper: Vec3,
     /// Mean gyroscope, deg/s (raw, bias not removed).
     pub mean_gyroscope_dps: Vec3,
     /// Mean accelerometer, m/s² (raw).
@@ -196,7 +196,7 @@ impl SwayAccumulator {
         }
 
         // Paper §3.2: four sign variants; the one whose projected signal has the largest
-        // amplitude (variance) is the tip-steer vector.
+        // amplitude (variance) is the sway vector.
         let variants = [
             Vec3::new(paper.x, paper.y, paper.z),
             Vec3::new(-paper.x, paper.y, paper.z),
@@ -222,7 +222,7 @@ impl SwayAccumulator {
             end_s,
             re,
             im,
-            tip_steer_paper: variants[best],
+            sway_paper: variants[best],
             mean_gyroscope_dps: mean,
             mean_accelerometer_mps2: self.acc_sum / nf,
             cadence_variation: if cadence_mean > 0.0 {
@@ -270,7 +270,7 @@ mod tests {
         );
         assert!((w.mean_gyroscope_dps - bias).norm() < 0.3);
         // Paper vector: the dominant roll axis signs (x and z same sign).
-        let ts = w.tip_steer_paper.normalize();
+        let ts = w.sway_paper.normalize();
         assert!(ts.x * ts.z > 0.0, "{ts:?}");
         assert!(ts.y.abs() < 0.1);
     }

@@ -11,7 +11,7 @@ use super::rng::Rng;
 use super::scenario::Scenario;
 use super::sensors::{quantise_readings, Barometer, ImuErrors, PulseSensor};
 use super::{RideState, SimulatedRide, Truth, DECIMATED_INTERNAL_RATE_HZ};
-use crate::frame::{rows, STANDARD_GRAVITY_MPS2 as G};
+use crate::frame::{rows, Mode, STANDARD_GRAVITY_MPS2 as G};
 use crate::Sample;
 
 /// Output rate, step lengths and row counts of one ride.
@@ -298,7 +298,11 @@ impl Sensors<'_> {
             scenario: scenario.name.clone(),
             seed,
             duration_s: timing.duration_s,
-            mode: if scenario.planar_mount { "2d" } else { "3d" }.to_string(),
+            mode: if scenario.planar_mount {
+                Mode::TwoD
+            } else {
+                Mode::ThreeD
+            },
             rotation_sf_to_bf: rows(&draws.mounting),
             acc_bias_sf_mps2: imu.accelerometer_bias_mps2,
             gyro_bias_sf_dps: imu.gyroscope_bias_dps,

@@ -4,6 +4,7 @@ use serde::{Deserialize, Serialize};
 
 use super::models::{ModelDraws, Models};
 use super::scenario::Scenario;
+use crate::frame::Mode;
 use crate::Sample;
 
 /// A simulated ride: the sensor rows and the ground truth.
@@ -43,7 +44,7 @@ pub struct Truth {
     /// Ride duration, s.
     pub duration_s: f64,
     /// `"2d"` (rotation about the bike y axis only) or `"3d"`.
-    pub mode: String,
+    pub mode: Mode,
     /// Mounting, row-major, `m_BF = R·m_SF` (handlebar: at straight-ahead steering; remount: the
     /// first mounting; loose: the nominal one the strap wanders about). The moment-by-moment
     /// mounting is in [`RideState::rotation_sf_to_bf`].

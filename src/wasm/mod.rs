@@ -54,6 +54,8 @@ export interface Columns {
 /** The estimator's result: the keys of `veloframe estimate RIDE --json` but `input` (see README). */
 export interface Estimate {
   status: "uncalibrated" | "orientation_found" | "calibrated" | "not_calibratable";
+  mode: "2d" | "3d";
+  method: "robust" | "paper";
   reasons: string[];
   rotation_sf_to_bf: number[][] | null;
   roll_pitch_yaw_deg: number[] | null;

@@ -240,8 +240,8 @@ fn write_summary(out: &mut String, ride: &RideSummary, e: &Estimate) -> std::fmt
     )?;
     writeln!(
         out,
-        "events: {} braking accepted, {} rejected, {} tip-steer windows",
-        e.events.braking_accepted, e.events.braking_rejected, e.events.tip_steer_windows
+        "events: {} braking accepted, {} rejected, {} sway windows",
+        e.events.braking_accepted, e.events.braking_rejected, e.events.sway_windows
     )?;
     let when = |t: Option<f64>| t.map_or("not yet".to_string(), |t| format!("after {t:.0} s"));
     writeln!(
