@@ -95,10 +95,11 @@ crate_version() {
 
 # Builds the npm package's files into target/npm/package (see scripts/package.sh): the wasm
 # module twice, without the cargo features `sim` and `www` (wasm/, the estimator entry) and with
-# them (wasm-full/, the `veloframe/full` entry the dashboard and the live page use), each through wasm-bindgen (with its .d.ts) and
-# `wasm-opt -Oz` (npm's binaryen: Debian's version 108 cannot read today's rustc output, see
-# docs/package.md), plus the hand-written entries from npm/, the calibration JSON Schema and the
-# licences.
+# them (wasm-full/, the `veloframe/full` entry the dashboard and the live page use), each through
+# wasm-bindgen (with its .d.ts) and `wasm-opt -Oz` (npm's binaryen: Debian's version 108 cannot
+# read today's rustc output, see docs/package.md), plus the entry files (index.js, node.js,
+# full.js, full-node.js and their .d.ts, written by scripts/npm-entries.mjs from its one list of
+# exports), npm/read-ride.js, the calibration JSON Schema and the licences.
 build_package() {
     wasm_toolchain
     wasm_bindgen_cli
@@ -120,7 +121,8 @@ build_package() {
             --enable-sign-ext --enable-mutable-globals --enable-reference-types --enable-multivalue \
             "$out/$name/veloframe_bg.wasm" -o "$out/$name/veloframe_bg.wasm"
     done
-    cp npm/*.js npm/*.d.ts npm/README.md CHANGELOG.md "$out/"
+    cp npm/*.js npm/README.md CHANGELOG.md "$out/"
+    node scripts/npm-entries.mjs "$out"
     node -e '
         const fs = require("fs");
         const p = JSON.parse(fs.readFileSync("npm/package.json", "utf8"));
