@@ -35,23 +35,12 @@ fn rotation(value: &serde_json::Value) -> nalgebra::Rotation3<f64> {
 fn simulate_then_estimate_json_finds_the_true_mounting() {
     let ride = scratch("commute.csv");
     let truth = scratch("commute-truth.json");
-    let out = veloframe(&[
-        "simulate",
-        "--scenario",
-        "commute_hills",
-        "--seed",
-        "3",
-        "--duration",
-        "600",
-        "--out",
+    cli_support::simulate(
         ride.to_str().unwrap(),
-        "--truth",
-        truth.to_str().unwrap(),
-    ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
+        "commute_hills",
+        "3",
+        "600",
+        &["--truth", truth.to_str().unwrap()],
     );
     let truth: serde_json::Value = serde_json::from_slice(&std::fs::read(&truth).unwrap()).unwrap();
 

@@ -14,23 +14,9 @@ fn scratch(name: &str) -> PathBuf {
 
 fn simulated(name: &str, scenario: &str, seed: &str) -> String {
     let path = scratch(name);
-    let out = veloframe(&[
-        "simulate",
-        "--scenario",
-        scenario,
-        "--seed",
-        seed,
-        "--duration",
-        "120",
-        "--out",
-        path.to_str().unwrap(),
-    ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    path.to_str().unwrap().to_string()
+    let path = path.to_str().unwrap();
+    cli_support::simulate(path, scenario, seed, "120", &[]);
+    path.to_string()
 }
 
 #[test]

@@ -97,22 +97,7 @@ fn estimate_json_of_simulated_rides_is_unchanged_byte_for_byte() {
     for (name, scenario, seed, duration, args) in SIMULATED {
         let ride = cli_support::scratch("golden", &format!("{name}.csv"));
         let ride = ride.to_str().unwrap();
-        let out = veloframe(&[
-            "simulate",
-            "--scenario",
-            scenario,
-            "--seed",
-            seed,
-            "--duration",
-            duration,
-            "--out",
-            ride,
-        ]);
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
+        cli_support::simulate(ride, scenario, seed, duration, &[]);
         let json = estimate_json(ride, args);
         let value: serde_json::Value = serde_json::from_str(&json).unwrap();
         kinds.extend(
