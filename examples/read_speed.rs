@@ -3,44 +3,13 @@
 
 use std::time::Instant;
 use veloframe::read::{read_ride, write_canonical_csv, CanonicalCsvReader};
-use veloframe::Sample;
+
+#[path = "support/synthetic.rs"]
+mod synthetic;
 
 fn main() {
     let rows = 360_000usize;
-    // Phone-like values: six significant digits, speed at 1 Hz, pressure at 25 Hz.
-    let mut state = 0x2545_F491_4F6C_DD1Du64;
-    let mut noise = || {
-        state ^= state << 13;
-        state ^= state >> 7;
-        state ^= state << 17;
-        ((state >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 2.0
-    };
-    let round = |v: f64| (v * 1e6).round() / 1e6;
-    let samples: Vec<Sample> = (0..rows)
-        .map(|i| {
-            let t = i as f64 / 100.0;
-            let mut s = Sample::imu(
-                round(t),
-                [
-                    round(0.3 * noise()),
-                    round(-0.2 + 0.3 * noise()),
-                    round(9.81 + 0.5 * noise()),
-                ],
-                [
-                    round(3.0 * noise()),
-                    round(2.0 * noise()),
-                    round(10.0 * noise()),
-                ],
-            );
-            if i % 100 == 0 {
-                s.speed_mps = Some(round(6.0 + noise()));
-            }
-            if i % 4 == 0 {
-                s.pressure_pa = Some(round(101_000.0 + 10.0 * noise()));
-            }
-            s
-        })
-        .collect();
+    let samples = synthetic::phone_like_ride(rows);
     let start = Instant::now();
     let mut bytes = Vec::with_capacity(rows * 80);
     write_canonical_csv(&samples, &mut bytes).expect("write to memory");

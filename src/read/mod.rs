@@ -40,6 +40,9 @@ pub use columns::{MAX_LINE_BYTES, OPTIONAL_COLUMNS, REQUIRED_COLUMNS};
 pub use dispatch::{read_ride, read_ride_files, MAX_ZIP_UNPACKED_BYTES};
 pub use ride::{Channels, Ride, RideSummary};
 pub use stream::{stream_ride, StreamOptions};
+/// The dialect reader's cell splitting, public for `examples/dialect_split_speed.rs` only.
+#[doc(hidden)]
+pub use table::split_cells;
 // The limits' home is `crate::limits`; re-exported here where readers have always found them.
 pub use crate::error::MAX_WARNING_LOCATIONS;
 pub use crate::limits::{

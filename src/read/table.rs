@@ -39,8 +39,16 @@ pub(crate) struct ParsedTable {
     pub pressure_pa: Option<Vec<Option<f64>>>,
 }
 
-/// Splits one line into cells on `delimiter`, keeping quoted delimiters inside their cell.
-pub(crate) fn split_cells(line: &str, delimiter: u8) -> Vec<&str> {
+/// Splits one line into cells on `delimiter`, keeping quoted delimiters inside their cell (and the
+/// quotes: a quoted number's comma is a decimal comma, see `parse_number`).
+///
+/// Hand-written, not csv-core (issue 14), measured by `cargo run --release --example
+/// dialect_split_speed` on a 1-hour 100 Hz ride (25–31 MB, 2-core machine at load 8–10, three
+/// runs): this split 0.13–0.18 s; csv-core's `read_field` keeping each cell as it stands (what this
+/// reader needs: the quotes decide the decimal comma and are shown in warnings) 0.21–0.23 s, 1.5–1.7×
+/// slower; csv-core's `read_record` 0.07–0.11 s, but it unquotes the cells, which would change
+/// the warnings' values in the `--json` contract. See docs/ride-files.md.
+pub fn split_cells(line: &str, delimiter: u8) -> Vec<&str> {
     let bytes = line.as_bytes();
     let mut cells = Vec::new();
     let mut start = 0;
@@ -182,6 +190,25 @@ pub(crate) fn infer_time_factor(times: &[f64], imu: bool) -> (f64, String) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn cells_are_split_outside_quotes_and_kept_as_they_stand() {
+        let cases: &[(&str, u8, &[&str])] = &[
+            ("a,b,c", b',', &["a", "b", "c"]),
+            ("", b',', &[""]),
+            ("a,", b',', &["a", ""]),
+            (",a", b',', &["", "a"]),
+            ("\"1,25\",x", b',', &["\"1,25\"", "x"]),
+            ("\"a\"\"b\";c", b';', &["\"a\"\"b\"", "c"]),
+            (" \"t (s)\" ; 1,5 ", b';', &[" \"t (s)\" ", " 1,5 "]),
+            ("a\rb\tc,d", b',', &["a\rb\tc", "d"]),
+            ("\"open,to the end", b',', &["\"open,to the end"]),
+            ("x\ty\t", b'\t', &["x", "y", ""]),
+        ];
+        for (line, delimiter, cells) in cases {
+            assert_eq!(split_cells(line, *delimiter), *cells, "{line:?}");
+        }
+    }
 
     #[test]
     fn unitless_times_are_inferred_and_said() {
