@@ -1,6 +1,6 @@
 //! The `estimate --json` contract byte for byte: the JSON of a few rides (the fixtures of
 //! tests/data and simulated rides that have rejections of every common kind, a remount, the paper
-//! method, 2D) must equal the files in tests/data/golden/, written by the code at main before the
+//! method, 2D), and two calibration files, must equal the files in tests/data/golden/, written by the code at main before the
 //! estimator's codes became typed (issue 14). Every key, string value and key order is compared,
 //! and the numbers too, so an accuracy change to the estimator shows here as well: check that the
 //! only differences are the numbers you meant to change, then write the files anew with
@@ -37,6 +37,9 @@ const SIMULATED: &[(&str, &str, &str, &str, &[&str])] = &[
     ("no_barometer", "no_barometer", "1", "600", &[]),
     ("handlebar_phone", "handlebar_phone", "1", "600", &[]),
 ];
+
+/// Simulated rides whose calibration file (`veloframe.calibration/1`) is compared too.
+const CALIBRATIONS: &[&str] = &["commute_hills_paper", "motor_2d"];
 
 fn golden(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -75,8 +78,8 @@ fn check(name: &str, json: &str) -> Option<String> {
         let from = at.saturating_sub(80);
         format!(
             "{name}: differs at byte {at}\n  golden: …{}\n  now:    …{}",
-            &want[from..(at + 80).min(want.len())],
-            &json[from..(at + 80).min(json.len())]
+            String::from_utf8_lossy(&want.as_bytes()[from..(at + 80).min(want.len())]),
+            String::from_utf8_lossy(&json.as_bytes()[from..(at + 80).min(json.len())])
         )
     })
 }
@@ -108,6 +111,14 @@ fn estimate_json_of_simulated_rides_is_unchanged_byte_for_byte() {
                 .cloned(),
         );
         differences.extend(check(name, &json));
+        if CALIBRATIONS.contains(name) {
+            let file = cli_support::scratch("golden", &format!("{name}.calibration.json"));
+            let file = file.to_str().unwrap();
+            let out = veloframe(&[&["estimate", ride, "--calibration-out", file], *args].concat());
+            assert!(out.status.success());
+            let text = std::fs::read_to_string(file).unwrap();
+            differences.extend(check(&format!("{name}.calibration"), &text));
+        }
     }
     assert!(differences.is_empty(), "{}", differences.join("\n"));
     // The rides say several rejection reasons at once, so the key order of the map is compared.
