@@ -309,6 +309,11 @@ impl AccelerationFit {
         }
     }
 
+    /// The index in [`LAGS_S`] of the speedometer's lag (0 until the fit has enough spans).
+    pub(crate) fn lag_index(&self) -> usize {
+        self.best()
+    }
+
     /// The speedometer's lag behind the accelerometer, s (0 until the fit has enough spans).
     pub(crate) fn lag_s(&self) -> f64 {
         LAGS_S[self.best()]

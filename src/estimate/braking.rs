@@ -8,6 +8,7 @@
 //! The estimator then takes `m_I` (mean accelerometer in the steady window) and `m_II` (mean during
 //! the braking): `a_dec = m_II − m_I`, and checks the gyroscope.
 
+use super::acceleration::LAGS_S;
 use super::ring::Ring;
 use super::speed::SpeedUpdate;
 use super::status::Rejection;
@@ -174,6 +175,27 @@ pub(crate) fn braking_vector(
         vector: Some(a),
         rejection: braking_rejection(&st, c, a, s),
     }
+}
+
+/// The braking's deceleration vector with its windows taken each lag of [`LAGS_S`] earlier (`None`
+/// where the ring no longer holds them), so that the vector can follow the speedometer's lag when
+/// the fit finds it later in the ride.
+pub(crate) fn vectors_at_lags(
+    ring: &Ring<ImuRecord>,
+    c: &BrakingCandidate,
+    gyro_bias_dps: Vec3,
+    method: Method,
+) -> [Option<Vec3>; LAGS_S.len()] {
+    LAGS_S.map(|lag| {
+        let st = braking_stats(
+            ring,
+            c.steady_start_s - lag,
+            c.start_s - lag,
+            c.end_s - lag,
+            gyro_bias_dps,
+        )?;
+        Some(corrected_deceleration(&st, method))
+    })
 }
 
 /// Robust: undo the *pitch* change between the windows, measured by the gyroscope (suspension

@@ -10,7 +10,7 @@ use std::collections::BTreeMap;
 
 use super::acceleration::{LaggedMeans, Span, SpanCutter, LAGS_S};
 use super::bias::{expected_specific_force, ConstantSpeedDetector};
-use super::braking::{braking_vector, BrakingCandidate, BrakingDetector};
+use super::braking::{braking_vector, vectors_at_lags, BrakingCandidate, BrakingDetector};
 use super::evidence::{Evidence, SwayAmplitude};
 use super::handlebar::MountDiagnostics;
 use super::reasons::{reasons, Inputs};
@@ -584,11 +584,12 @@ impl Estimator {
             (None, Some(a)) => {
                 event.accepted = true;
                 let index = self.log.add(event, None);
-                self.evidence.forward_dirty = true;
-                self.evidence.brakings.push(BrakingVector {
+                let lags = vectors_at_lags(&self.ring, &c, gb, self.settings.method);
+                let b = BrakingVector {
                     deceleration_sf: a,
                     event_index: index,
-                });
+                };
+                self.evidence.add_braking(b, lags);
                 self.resolve();
             }
             (rejection, _) => {

@@ -3,7 +3,7 @@
 
 use nalgebra::{Matrix3, SMatrix, SVector};
 
-use super::acceleration::AccelerationFit;
+use super::acceleration::{AccelerationFit, LAGS_S};
 use super::bias::BiasState;
 use super::blocks::Blocks;
 use super::handlebar::HandlebarCheck;
@@ -31,6 +31,10 @@ pub(crate) struct Evidence {
     /// Every braking vector that passed the checks (outliers against the consensus included,
     /// flagged by `forward`).
     pub brakings: Vec<BrakingVector>,
+    /// Each braking's vector at every lag of `LAGS_S` (same order as `brakings`).
+    pub braking_lags: Vec<[Option<Vec3>; LAGS_S.len()]>,
+    /// The lag (index in `LAGS_S`) that `brakings`' vectors are taken at.
+    pub braking_lag: usize,
     /// The braking consensus (recomputed only when `brakings` changed).
     pub forward: Option<ForwardAxis>,
     /// `brakings` changed since `forward` was computed.
@@ -77,14 +81,41 @@ impl Evidence {
         self.sway_duration_s += duration_s;
     }
 
+    /// Adds an accepted braking: its vector at the current lag and at every lag.
+    pub(crate) fn add_braking(&mut self, b: BrakingVector, lags: [Option<Vec3>; LAGS_S.len()]) {
+        self.brakings.push(b);
+        self.braking_lags.push(lags);
+        self.forward_dirty = true;
+    }
+
+    /// Takes every braking's vector at lag `index` (where known), when the lag changed.
+    pub(crate) fn follow_lag(&mut self, index: usize) {
+        if index == self.braking_lag {
+            return;
+        }
+        for (b, lags) in self.brakings.iter_mut().zip(&self.braking_lags) {
+            if let Some(v) = lags.get(index).copied().flatten() {
+                b.deceleration_sf = v;
+            }
+        }
+        self.braking_lag = index;
+        self.forward_dirty = true;
+    }
+
     /// Forgets everything but the brakings from index `keep_from` on (a remount); returns the
     /// brakings dropped.
     pub(crate) fn restart(&mut self, keep_from: usize) -> Vec<BrakingVector> {
-        let keep = self.brakings.split_off(keep_from.min(self.brakings.len()));
+        let keep_from = keep_from.min(self.brakings.len());
+        let keep = self.brakings.split_off(keep_from);
+        let keep_lags = self
+            .braking_lags
+            .split_off(keep_from.min(self.braking_lags.len()));
         let dropped = std::mem::replace(&mut self.brakings, keep);
         let brakings = std::mem::take(&mut self.brakings);
         *self = Evidence {
             brakings,
+            braking_lags: keep_lags,
+            braking_lag: self.braking_lag,
             forward_dirty: true,
             ..Evidence::new()
         };

@@ -104,8 +104,13 @@ pub(crate) fn resolve(ev: &mut Evidence, ctx: &Context) -> Resolved {
     Resolved::Solution(Box::new(sol))
 }
 
-/// The braking consensus changes only with a new braking (or a remount).
+/// The braking consensus changes only with a new braking, a remount or a new speedometer lag
+/// (robust method: every braking is then taken at the new lag).
 fn update_consensus(ev: &mut Evidence, s: &Settings) {
+    if s.method == Method::Robust {
+        let lag = ev.acceleration.lag_index();
+        ev.follow_lag(lag);
+    }
     if !ev.forward_dirty {
         return;
     }
@@ -161,12 +166,7 @@ fn forward(ev: &Evidence, s: &Settings) -> Option<Forward> {
     // The fit over every speed change holds the brakings too, and far more: it replaces the
     // braking consensus once it agrees with it (the consensus still guards rigidity).
     if let Some(fit) = ev.acceleration.axis() {
-        // Agreement within 5°, or within the consensus's own 95 % bound when that is wider (a
-        // few brakings on a rough road scatter by more than the fit over every span).
-        let consensus_bound_deg = along_max_deg(&out.covariance, &out.x)
-            * Z_95
-            * student_factor(out.brakings.saturating_sub(1));
-        if fit.x_sf.angle(&out.x).to_degrees() <= FIT_AGREEMENT_DEG.max(consensus_bound_deg) {
+        if fit.x_sf.angle(&out.x).to_degrees() <= FIT_AGREEMENT_DEG {
             out.x = fit.x_sf;
             out.covariance = fit.covariance;
             out.brakings = fit.blocks;
