@@ -207,6 +207,11 @@ impl Warnings {
         }
     }
 
+    /// All warnings so far, in the order their kinds were first seen.
+    pub(crate) fn as_slice(&self) -> &[Warning] {
+        &self.list
+    }
+
     /// All warnings, in the order their kinds were first seen.
     pub(crate) fn into_vec(self) -> Vec<Warning> {
         self.list

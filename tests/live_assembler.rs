@@ -580,3 +580,53 @@ fn a_stopped_wheel_sensor_still_wins_over_geolocation() {
         Some(&1)
     );
 }
+
+/// The status's warnings as JSON: one entry per code in the order first seen, the message of the
+/// first occurrence, every occurrence counted, the first five locations kept (the payload in hex).
+#[test]
+fn warnings_json_keeps_codes_in_order_counts_and_the_first_five_locations() {
+    let mut a = assembler();
+    for i in 0..7u8 {
+        assert!(a
+            .push(SourceKind::CyclingSpeedCadence, &[0x01, i], 1.0)
+            .is_err());
+    }
+    a.push(SourceKind::VeloframeImu, &imu_frame(0, 2), 0.015)
+        .unwrap();
+    a.push(SourceKind::VeloframeImu, &imu_frame(8, 2), 0.095)
+        .unwrap();
+    let json = serde_json::to_value(a.status().warnings).unwrap();
+    let location = |i: u8| {
+        serde_json::json!({
+            "source": "CSC Measurement",
+            "line": null,
+            "column": "byte offset 1",
+            "value": format!("01 {i:02x}"),
+        })
+    };
+    let expected = serde_json::json!([
+        {
+            "code": "parse_error",
+            "message": "a notification could not be decoded",
+            "count": 7,
+            "first_locations": (0..5).map(location).collect::<Vec<_>>(),
+        },
+        {
+            "code": "samples_lost",
+            "message": "veloframe IMU frames were lost (sequence gap)",
+            "count": 1,
+            "first_locations": [{
+                "source": "veloframe IMU frames",
+                "line": null,
+                "column": null,
+                "value": hex(&imu_frame(8, 2)),
+            }],
+        },
+    ]);
+    assert_eq!(json, expected);
+}
+
+fn hex(bytes: &[u8]) -> String {
+    let text: Vec<String> = bytes.iter().take(48).map(|b| format!("{b:02x}")).collect();
+    text.join(" ") + if bytes.len() > 48 { " …" } else { "" }
+}

@@ -23,6 +23,7 @@ use super::cycling_power::CyclingPowerDecoder;
 use super::held_rows::{Attached, Channel, HeldRows};
 use super::veloframe_imu::VeloframeImuDecoder;
 use super::{bytes, environmental, thingy, SourceKind};
+use crate::error::Warnings;
 use crate::{Error, Location, Result, Sample, Warning};
 use serde::{Deserialize, Serialize};
 use std::collections::{BTreeMap, VecDeque};
@@ -34,8 +35,6 @@ pub const GEOLOCATION_SOURCE: &str = "Geolocation";
 
 /// Receive times kept per source to measure its rate.
 const RATE_WINDOW: usize = 64;
-/// Locations kept per warning.
-const WARNING_LOCATIONS: usize = 5;
 
 /// Settings of a [`LiveAssembler`].
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -234,7 +233,7 @@ pub struct LiveAssembler {
     gaps: Vec<GapMarker>,
     clock_adjustments: u64,
     last_power_w: Option<i16>,
-    warnings: Vec<Warning>,
+    warnings: Warnings,
 }
 
 impl LiveAssembler {
@@ -265,7 +264,7 @@ impl LiveAssembler {
             gaps: Vec::new(),
             clock_adjustments: 0,
             last_power_w: None,
-            warnings: Vec::new(),
+            warnings: Warnings::default(),
         })
     }
 
@@ -522,7 +521,7 @@ impl LiveAssembler {
             gaps: self.gaps.clone(),
             clock_adjustments: self.clock_adjustments,
             last_power_w: self.last_power_w,
-            warnings: self.warnings.clone(),
+            warnings: self.warnings.as_slice().to_vec(),
         }
     }
 
@@ -591,19 +590,7 @@ impl LiveAssembler {
     }
 
     fn warn(&mut self, code: &str, message: &str, location: Location) {
-        if let Some(warning) = self.warnings.iter_mut().find(|w| w.code == code) {
-            warning.count += 1;
-            if warning.first_locations.len() < WARNING_LOCATIONS {
-                warning.first_locations.push(location);
-            }
-        } else {
-            self.warnings.push(Warning {
-                code: code.to_string(),
-                message: message.to_string(),
-                count: 1,
-                first_locations: vec![location],
-            });
-        }
+        self.warnings.add(code, || message.to_string(), location);
     }
 
     fn add_gap(
