@@ -160,24 +160,37 @@ fn apart_deg(a: &Estimate, b: &Estimate) -> f64 {
 /// prints both against the file, and returns (mapped apart °, receive-timed apart °, live
 /// brakings, file brakings).
 fn compare(link: Link) -> (f64, f64, u64, u64) {
+    compare_seed(7, link)
+}
+
+fn compare_seed(seed: u64, link: Link) -> (f64, f64, u64, u64) {
     let scenario = Scenario::named("commute_hills").unwrap();
-    let ride = simulate(&scenario, 7, 600.0);
+    let ride = simulate(&scenario, seed, 600.0);
     let file = file_estimate(&ride);
     let (live, rows, late) = live_estimate(&ride, link, LiveSettings::default().event_time_hold_s);
     let (receive_timed, _, _) = live_estimate(&ride, link, 0.0);
     assert_eq!(rows, ride.samples.len(), "one row per IMU sample");
     let apart = apart_deg(&live, &file);
     let apart_receive_timed = apart_deg(&receive_timed, &file);
+    let truth = from_rows(ride.truth.rotation_sf_to_bf).unwrap();
+    let from_truth = |e: &Estimate| {
+        e.rotation_sf_to_bf
+            .and_then(from_rows)
+            .map_or(f64::NAN, |r| angle_between_deg(&r, &truth))
+    };
     eprintln!(
-        "jitter ±{} s, drop every {}: file {:?} {} brakings; event-timed live {:?} {} brakings, \
-         {apart:.3}° from the file ({late} late values); receive-timed live {:?} {} brakings, \
-         {apart_receive_timed:.3}° from the file",
+        "seed {seed}, jitter ±{} s, drop every {}: file {:?} {} brakings ({:.3}° from the truth); \
+         event-timed live {:?} {} brakings, {apart:.3}° from the file, {:.3}° from the truth \
+         ({late} late values); receive-timed live {:?} {} brakings, {apart_receive_timed:.3}° from \
+         the file",
         link.jitter_s,
         link.drop_every,
         file.status,
         file.events.braking_accepted,
+        from_truth(&file),
         live.status,
         live.events.braking_accepted,
+        from_truth(&live),
         receive_timed.status,
         receive_timed.events.braking_accepted,
     );
@@ -189,17 +202,18 @@ fn compare(link: Link) -> (f64, f64, u64, u64) {
     )
 }
 
-// The goal (issue 11) is 0.3° and ±1 braking; measured: see docs/live.md. These bounds are what
-// the event-time mapping reaches today, so a regression fails.
+// The goal (issue 11) is 0.3° and ±1 braking; measured: see docs/live.md. The angle bounds are
+// what the assembler reaches today (0.52° clean, 0.38° with jitter and drops), so a regression
+// fails; the braking count meets the goal.
 #[test]
 fn a_clean_link_comes_close_to_the_files_result() {
     let (apart, _, live, file) = compare(Link {
         jitter_s: 0.0,
         drop_every: 0,
     });
-    assert!(apart <= 0.65, "live is {apart:.3}° from the file's result");
+    assert!(apart <= 0.55, "live is {apart:.3}° from the file's result");
     assert!(
-        live.abs_diff(file) <= 3,
+        live.abs_diff(file) <= 1,
         "brakings: live {live}, file {file}"
     );
 }
@@ -210,9 +224,42 @@ fn jitter_of_100_ms_and_dropped_notifications_stay_close_to_the_files_result() {
         jitter_s: 0.1,
         drop_every: 7,
     });
-    assert!(apart <= 0.65, "live is {apart:.3}° from the file's result");
+    assert!(apart <= 0.42, "live is {apart:.3}° from the file's result");
     assert!(
-        live.abs_diff(file) <= 4,
+        live.abs_diff(file) <= 1,
         "brakings: live {live}, file {file}"
     );
+}
+
+/// Seeds 1–8, both links: prints each comparison and the means (figures in docs/live.md). Run
+/// with `cargo test --release --test live_matches_file -- --ignored --nocapture`.
+#[test]
+#[ignore = "a measurement: about 10 s in release"]
+fn seeds_1_to_8() {
+    for link in [
+        Link {
+            jitter_s: 0.0,
+            drop_every: 0,
+        },
+        Link {
+            jitter_s: 0.1,
+            drop_every: 7,
+        },
+    ] {
+        let (mut apart_sum, mut braking_sum, mut within) = (0.0, 0, 0);
+        for seed in 1..=8 {
+            let (apart, _, live, file) = compare_seed(seed, link);
+            apart_sum += apart;
+            braking_sum += live.abs_diff(file);
+            within += usize::from(apart <= 0.3 && live.abs_diff(file) <= 1);
+        }
+        eprintln!(
+            "jitter ±{} s, drop every {}: mean {:.3}° from the file, mean |Δbrakings| {:.2}; \
+             {within} of 8 seeds within 0.3° and ±1 braking",
+            link.jitter_s,
+            link.drop_every,
+            apart_sum / 8.0,
+            braking_sum as f64 / 8.0,
+        );
+    }
 }

@@ -21,7 +21,7 @@
 
 use super::bytes::ByteReader;
 use super::event_clock::EventClock;
-use super::pulse_times::pulses;
+use super::pulse_times::{pulses, PrecedingSpan};
 use crate::{Error, Result};
 use serde::{Deserialize, Serialize};
 
@@ -158,6 +158,10 @@ pub struct RevolutionTracker {
     clock: EventClock,
     /// The last reading's event time on the receive clock, s.
     last_event_receive_s: Option<f64>,
+    /// The latest rate's span, and the one just before it when the two are contiguous (no stop,
+    /// reset or resynchronisation between them): the slope for [`pulses`].
+    latest_span: Option<PrecedingSpan>,
+    preceding_span: Option<PrecedingSpan>,
 }
 
 impl RevolutionTracker {
@@ -185,7 +189,15 @@ impl RevolutionTracker {
             moving: false,
             clock: EventClock::new(ticks_per_s, EVENT_CLOCK_DRIFT_PPM),
             last_event_receive_s: None,
+            latest_span: None,
+            preceding_span: None,
         }
+    }
+
+    /// The span before the latest rate's, when it ended where the latest one started (see
+    /// [`super::pulse_times`]).
+    pub fn preceding_span(&self) -> Option<PrecedingSpan> {
+        self.preceding_span
     }
 
     /// The last reading's event time mapped onto the receive clock (see [`EventClock`]), s: where
@@ -250,6 +262,7 @@ impl RevolutionTracker {
         self.last = Some(current);
         self.last_progress_receive_s = Some(receive_time_s);
         if delta_ticks == 0 {
+            self.forget_spans();
             return RevolutionEvent::Implausible {
                 revolutions_per_s: f64::INFINITY,
             };
@@ -257,9 +270,14 @@ impl RevolutionTracker {
         let duration_s = f64::from(delta_ticks) / self.ticks_per_s;
         let revolutions_per_s = f64::from(delta_revolutions) / duration_s;
         if revolutions_per_s > self.max_revolutions_per_s {
+            self.forget_spans();
             return RevolutionEvent::Implausible { revolutions_per_s };
         }
         self.moving = true;
+        self.preceding_span = self.latest_span.replace(PrecedingSpan {
+            revolutions_per_s,
+            duration_s,
+        });
         RevolutionEvent::Rate {
             revolutions_per_s,
             revolutions: delta_revolutions,
@@ -273,6 +291,7 @@ impl RevolutionTracker {
         match self.last_progress_receive_s {
             Some(t) if self.moving && receive_time_s - t >= self.decay_timeout_s => {
                 self.moving = false;
+                self.forget_spans();
                 RevolutionEvent::Stopped
             }
             _ => RevolutionEvent::NoNewRevolution,
@@ -282,6 +301,12 @@ impl RevolutionTracker {
     fn resync(&mut self, current: Reading, receive_time_s: f64) {
         self.last = Some(current);
         self.last_progress_receive_s = Some(receive_time_s);
+        self.forget_spans();
+    }
+
+    fn forget_spans(&mut self) {
+        self.latest_span = None;
+        self.preceding_span = None;
     }
 }
 
@@ -359,8 +384,9 @@ pub struct SpeedCadenceUpdate {
     /// A new wheel speed, m/s (0 after the decay timeout).
     pub speed_mps: Option<f64>,
     /// Speeds (m/s) to put on the rows, each at its time on the receive clock: one per revolution
-    /// at its end, as a ride file holds them (the intermediate revolutions spread evenly over the
-    /// span; see [`super::pulse_times`]), and a decay to 0 at the receive time.
+    /// at its end, as a ride file holds them (the intermediate revolutions placed under a rate
+    /// changing linearly from the previous span's mean; see [`super::pulse_times`]), and a decay to
+    /// 0 at the receive time.
     /// `speed_mps` is the mean over this notification's revolutions.
     pub speed_pulses: Vec<TimedValue>,
     /// A new crank cadence, rpm (0 after the decay timeout).
@@ -459,13 +485,18 @@ fn channel_pulses(
         } => tracker
             .last_event_receive_s()
             .map_or_else(Vec::new, |last_event_s| {
-                pulses(revolutions, duration_s, last_event_s)
-                    .into_iter()
-                    .map(|p| TimedValue {
-                        time_s: p.time_s,
-                        value: p.revolutions_per_s * scale,
-                    })
-                    .collect()
+                pulses(
+                    revolutions,
+                    duration_s,
+                    last_event_s,
+                    tracker.preceding_span(),
+                )
+                .into_iter()
+                .map(|p| TimedValue {
+                    time_s: p.time_s,
+                    value: p.revolutions_per_s * scale,
+                })
+                .collect()
             }),
         // The wheel stopped: 0 from `decay_timeout_s` after its last revolution, as a
         // one-pulse-per-revolution sensor's file holds it (never later than now).

@@ -3,17 +3,25 @@
 //! A notification reports the cumulative revolutions and the time of the *last* one, about once a
 //! second, so a wheel at 25 km/h brings 3 revolutions per notification and only their mean rate is
 //! known. A ride file from a one-pulse-per-revolution sensor holds one value per revolution, at its
-//! end. The estimator's braking detector works on those values (it looks for 1.5 s of steady speed,
-//! then a fall between consecutive values), so one mean per second, stamped when it was received,
-//! delays a braking's start and widens its steady window.
+//! end: the mean rate over that revolution. The estimator works on those values (the braking
+//! detector looks for 1.5 s of steady speed, then a fall between consecutive values; the forward
+//! axis fit cuts the values into spans of ≥ 1 s, each value centred half its interval back).
 //!
-//! [`pulses`] spreads the span's revolutions evenly between the previous reading's event time and
-//! this one's, each with the span's mean rate: the last time and the mean are measured, the
-//! intermediate times are not. (Measured on the simulated 10-minute ride of
-//! `tests/live_matches_file.rs`: evenly spaced revolutions came 0.37° from the file's mounting with
-//! the file's 8 brakings; a rate changing linearly across the span (slope from the previous span)
-//! 0.47° and 7 brakings; a monotone cubic through the cumulative count 1.0° and 6 — both overshoot
-//! at a braking's onset and fail the detector's steady-speed check.)
+//! [`pulses`] places the span's revolutions under a rate that changes **linearly** across the span:
+//! through the previous span's mean at the previous span's midpoint and this span's mean at this
+//! span's midpoint (a line through two midpoint means integrates to exactly this span's count, so
+//! the measured count and the last event time are kept). Each revolution's value is its own mean
+//! rate (1 / its duration), as a pulse sensor's file holds it, so consecutive values differ and
+//! every one is a speed update. Without a preceding span (the first one, after a stop or a
+//! resynchronisation) the rate is constant: evenly spaced revolutions with the span's mean. The
+//! slope is limited so that no revolution's rate falls below a tenth of the mean.
+//!
+//! Measured with `tests/live_matches_file.rs` (the simulated 10-minute `commute_hills` ride, seed
+//! 7, and seeds 1–8 with the scratch harness described in `docs/live.md`): evenly spaced
+//! revolutions with the span's mean — which the estimator sees as *one* update per notification,
+//! at the first revolution, since it counts only changes of value — came 0.43° (mean over seeds
+//! 1–8) from the file's mounting and 1.6 brakings off; the linear rate 0.32° and 1.1 brakings;
+//! only the last revolution, with the span's mean, 0.41° and 1.25.
 
 /// One revolution: its end time (receive clock, s) and the mean rate over it (revolutions/s).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -24,22 +32,70 @@ pub struct Pulse {
     pub revolutions_per_s: f64,
 }
 
-/// The `revolutions` (≥ 1) of a span of `duration_s` (> 0) that ended at `last_event_s`, evenly
-/// spaced; nothing for an empty or non-positive span.
-pub fn pulses(revolutions: u32, duration_s: f64, last_event_s: f64) -> Vec<Pulse> {
+/// The span just before this one, ending where this one starts (for the slope of the rate).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PrecedingSpan {
+    /// Its mean rate, revolutions per second.
+    pub revolutions_per_s: f64,
+    /// Its duration, s.
+    pub duration_s: f64,
+}
+
+/// Lowest rate anywhere in the span, as a fraction of its mean (limits the slope).
+const MIN_RATE_FRACTION: f64 = 0.1;
+
+/// The `revolutions` (≥ 1) of a span of `duration_s` (> 0) that ended at `last_event_s`, under a
+/// rate changing linearly from `preceding`'s mean (at its midpoint) through this span's mean (at
+/// this span's midpoint), or constant without `preceding`; the last revolution ends at
+/// `last_event_s`. Nothing for an empty or non-positive span.
+pub fn pulses(
+    revolutions: u32,
+    duration_s: f64,
+    last_event_s: f64,
+    preceding: Option<PrecedingSpan>,
+) -> Vec<Pulse> {
     if revolutions == 0 || !duration_s.is_finite() || duration_s <= 0.0 {
         return Vec::new();
     }
-    let step_s = duration_s / f64::from(revolutions);
+    let n = f64::from(revolutions);
+    let mean = n / duration_s;
+    let slope = preceding
+        .filter(|p| {
+            p.revolutions_per_s.is_finite()
+                && p.revolutions_per_s > 0.0
+                && p.duration_s.is_finite()
+                && p.duration_s > 0.0
+        })
+        .map_or(0.0, |p| {
+            let slope = (mean - p.revolutions_per_s) / (0.5 * (p.duration_s + duration_s));
+            let limit = (1.0 - MIN_RATE_FRACTION) * mean / (0.5 * duration_s);
+            slope.clamp(-limit, limit)
+        });
+    // rate(x) = r0 + slope·x over x ∈ [0, duration]; revolutions done by x: r0·x + slope·x²/2.
+    let r0 = mean - 0.5 * slope * duration_s;
     let start_s = last_event_s - duration_s;
+    let end_of = |k: f64| -> f64 {
+        if slope.abs() < 1e-12 {
+            k / mean
+        } else {
+            // The root of slope/2·x² + r0·x − k = 0 in [0, duration], written to avoid cancellation.
+            2.0 * k / (r0 + (r0 * r0 + 2.0 * slope * k).max(0.0).sqrt())
+        }
+    };
+    let mut previous_s = start_s;
     (1..=revolutions)
-        .map(|k| Pulse {
-            time_s: if k == revolutions {
+        .map(|k| {
+            let time_s = if k == revolutions {
                 last_event_s
             } else {
-                start_s + f64::from(k) * step_s
-            },
-            revolutions_per_s: 1.0 / step_s,
+                start_s + end_of(f64::from(k)).clamp(0.0, duration_s)
+            };
+            let revolutions_per_s = 1.0 / (time_s - previous_s).max(1e-9);
+            previous_s = time_s;
+            Pulse {
+                time_s,
+                revolutions_per_s,
+            }
         })
         .collect()
 }
@@ -49,27 +105,75 @@ mod tests {
     use super::*;
 
     #[test]
-    fn revolutions_are_spread_evenly_and_the_last_one_ends_at_the_event_time() {
-        let got = pulses(4, 2.0, 10.0);
+    fn without_a_preceding_span_revolutions_are_spread_evenly() {
+        let got = pulses(4, 2.0, 10.0, None);
         assert_eq!(got.len(), 4);
         for (k, p) in got.iter().enumerate() {
             assert!((p.time_s - (8.5 + 0.5 * k as f64)).abs() < 1e-12, "{got:?}");
-            assert!((p.revolutions_per_s - 2.0).abs() < 1e-12);
+            assert!((p.revolutions_per_s - 2.0).abs() < 1e-9);
         }
         assert_eq!(got[3].time_s, 10.0);
     }
 
     #[test]
-    fn one_revolution_is_the_measured_value_and_empty_spans_give_nothing() {
-        assert_eq!(
-            pulses(1, 0.5, 3.0),
-            vec![Pulse {
-                time_s: 3.0,
-                revolutions_per_s: 2.0
-            }]
+    fn a_falling_rate_spaces_the_revolutions_wider_and_keeps_count_and_last_time() {
+        // Previous span: 4 rev/s over 1 s; this one: 3 revolutions in 1 s (3 rev/s). The rate
+        // falls by 1 rev/s per second (midpoints 1 s apart): 3.5 rev/s at the start, 2.5 at the
+        // end.
+        let preceding = PrecedingSpan {
+            revolutions_per_s: 4.0,
+            duration_s: 1.0,
+        };
+        let got = pulses(3, 1.0, 10.0, Some(preceding));
+        assert_eq!(got.len(), 3);
+        assert_eq!(got[2].time_s, 10.0);
+        // Revolution k ends where 3.5·x − x²/2 = k.
+        for (k, p) in got.iter().enumerate() {
+            let x = p.time_s - 9.0;
+            assert!(
+                (3.5 * x - 0.5 * x * x - (k + 1) as f64).abs() < 1e-9,
+                "{got:?}"
+            );
+        }
+        let rates: Vec<f64> = got.iter().map(|p| p.revolutions_per_s).collect();
+        assert!(
+            rates[0] > rates[1] && rates[1] > rates[2],
+            "falling: {rates:?}"
         );
-        assert!(pulses(0, 1.0, 3.0).is_empty());
-        assert!(pulses(2, 0.0, 3.0).is_empty());
-        assert!(pulses(2, f64::NAN, 3.0).is_empty());
+        assert!(rates[0] < 3.5 && rates[2] > 2.5, "{rates:?}");
+    }
+
+    #[test]
+    fn a_steep_slope_is_limited_so_no_rate_goes_below_a_tenth_of_the_mean() {
+        let preceding = PrecedingSpan {
+            revolutions_per_s: 40.0,
+            duration_s: 0.1,
+        };
+        let got = pulses(2, 1.0, 5.0, Some(preceding));
+        assert_eq!(got.len(), 2);
+        assert!(got[0].time_s > 4.0 && got[0].time_s < 5.0, "{got:?}");
+        assert!(got
+            .iter()
+            .all(|p| p.revolutions_per_s.is_finite() && p.revolutions_per_s > 0.0));
+    }
+
+    #[test]
+    fn one_revolution_is_the_measured_value_and_empty_spans_give_nothing() {
+        let preceding = PrecedingSpan {
+            revolutions_per_s: 1.0,
+            duration_s: 1.0,
+        };
+        for p in [None, Some(preceding)] {
+            assert_eq!(
+                pulses(1, 0.5, 3.0, p),
+                vec![Pulse {
+                    time_s: 3.0,
+                    revolutions_per_s: 2.0
+                }]
+            );
+        }
+        assert!(pulses(0, 1.0, 3.0, None).is_empty());
+        assert!(pulses(2, 0.0, 3.0, None).is_empty());
+        assert!(pulses(2, f64::NAN, 3.0, None).is_empty());
     }
 }
