@@ -37,6 +37,13 @@ function newSession(settings, estimatorSettings) {
 function push(r) {
   try {
     if (r.k === "ble") session.push(r.uuid, r.bytes, r.t_s);
+    else if (r.k === "motion" && r.api === "generic-sensor")
+      session.pushGenericSensorMotion(
+        r.t_s,
+        Float64Array.from(r.acc),
+        Float64Array.from(r.rot),
+        r.interval_ms,
+      );
     else if (r.k === "motion")
       session.pushDeviceMotion(
         r.t_s,

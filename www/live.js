@@ -38,6 +38,7 @@ const state = {
   outbox: [], // records not yet sent to the worker
   links: [],
   phoneStops: [],
+  motionApi: null, // "generic-sensor" or "devicemotion" once the phone's motion sensors run
   status: null,
   estimate: null,
   samples: 0,
@@ -651,8 +652,15 @@ async function startPhone() {
   const started = [];
   if (motion) {
     try {
-      state.phoneStops.push(await motion);
-      started.push("motion sensors");
+      const m = await motion;
+      state.phoneStops.push(m.stop);
+      state.motionApi = m.api;
+      if (m.note) note(m.note, "warn");
+      started.push(
+        m.api === "generic-sensor"
+          ? `motion sensors (Generic Sensor API, ${m.frequencyHz} Hz asked; the rate delivered is in the table)`
+          : "motion sensors (devicemotion)",
+      );
     } catch (e) {
       problems.push(e.message);
     }

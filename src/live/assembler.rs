@@ -1,10 +1,10 @@
 //! [`LiveAssembler`]: merges live sources onto one timeline of [`Sample`]s.
 //!
 //! - **Rows come from one IMU**: the veloframe IMU profile (device timestamps mapped onto the
-//!   receive clock), a Thingy:52's raw data (receive times) or the phone's `devicemotion` events
-//!   (event times). The first IMU source to deliver drives the rows; another one is rejected
-//!   (reason `not_row_source`) until the driving source has been silent for
-//!   [`LiveSettings::row_source_takeover_s`].
+//!   receive clock), a Thingy:52's raw data (receive times) or the phone's motion sensors
+//!   (`devicemotion` events or Generic Sensor API readings, event times). The first IMU source to
+//!   deliver drives the rows; another one is rejected (reason `not_row_source`) until the driving
+//!   source has been silent for [`LiveSettings::row_source_takeover_s`].
 //! - **Speed, cadence and pressure attach to the next row**: a value received at time `t` goes
 //!   into the first row with `time_s ≥ t` as `Some(..)`; rows without a new value carry `None`.
 //!   A newer value that arrives before the older one found a row replaces it (counted as
@@ -28,8 +28,11 @@ use crate::{Error, Location, Result, Sample, Warning};
 use serde::{Deserialize, Serialize};
 use std::collections::{BTreeMap, VecDeque};
 
-/// Label of the phone's motion sensors in the status.
+/// Label of the phone's motion sensors through `devicemotion` events in the status.
 pub const DEVICE_MOTION_SOURCE: &str = "DeviceMotionEvent";
+/// Label of the phone's motion sensors through the Generic Sensor API (`Accelerometer` and
+/// `Gyroscope`) in the status.
+pub const GENERIC_SENSOR_SOURCE: &str = "Generic Sensor API";
 /// Label of the phone's GNSS speed in the status.
 pub const GEOLOCATION_SOURCE: &str = "Geolocation";
 
@@ -404,7 +407,45 @@ impl LiveAssembler {
         rotation_rate_dps: [f64; 3],
         interval_ms: f64,
     ) -> Result<usize> {
-        let label = DEVICE_MOTION_SOURCE;
+        self.push_phone_motion(
+            DEVICE_MOTION_SOURCE,
+            time_s,
+            acceleration_including_gravity_mps2,
+            rotation_rate_dps,
+            interval_ms,
+        )
+    }
+
+    /// Feeds one Generic Sensor API reading: `time_s` the `Accelerometer`'s timestamp (s, the
+    /// page clock), its x, y, z (specific force, m/s², device frame as `devicemotion`'s), the
+    /// latest `Gyroscope` x, y, z converted to °/s (the rates about device x, y, z, as
+    /// `devicemotion`'s alpha, beta, gamma) and the time since the previous reading (ms, NaN for
+    /// the first). The same rules as [`LiveAssembler::push_device_motion`], under the label
+    /// [`GENERIC_SENSOR_SOURCE`].
+    pub fn push_generic_sensor_motion(
+        &mut self,
+        time_s: f64,
+        accelerometer_mps2: [f64; 3],
+        gyroscope_dps: [f64; 3],
+        interval_ms: f64,
+    ) -> Result<usize> {
+        self.push_phone_motion(
+            GENERIC_SENSOR_SOURCE,
+            time_s,
+            accelerometer_mps2,
+            gyroscope_dps,
+            interval_ms,
+        )
+    }
+
+    fn push_phone_motion(
+        &mut self,
+        label: &'static str,
+        time_s: f64,
+        acceleration_including_gravity_mps2: [f64; 3],
+        rotation_rate_dps: [f64; 3],
+        interval_ms: f64,
+    ) -> Result<usize> {
         self.receive(label, time_s)?;
         self.check_decay(time_s);
         let finite = acceleration_including_gravity_mps2
@@ -413,8 +454,13 @@ impl LiveAssembler {
             .all(|v| v.is_finite());
         if !finite {
             self.reject(label, "not_finite");
+            let what = if label == DEVICE_MOTION_SOURCE {
+                "devicemotion"
+            } else {
+                label
+            };
             return Err(Error::InvalidArgument(format!(
-                "devicemotion at {time_s} s has a missing or non-finite value: acceleration \
+                "{what} at {time_s} s has a missing or non-finite value: acceleration \
                  {acceleration_including_gravity_mps2:?} m/s², rotation rate {rotation_rate_dps:?} °/s"
             )));
         }

@@ -4,9 +4,10 @@
 //! canonical ride CSV.
 //!
 //! The browser only moves bytes: `push(characteristicUuid, bytes, receiveTime_s)` for Bluetooth
-//! notifications, `pushDeviceMotion` / `pushGeolocationSpeed` for the phone's sensors. Rows cross
-//! back as columns (`Float64Array`s, NaN where a row carries no new value); status and settings as
-//! plain JS objects through `serde-wasm-bindgen`. Errors are JS `Error`s, never panics.
+//! notifications, `pushDeviceMotion` / `pushGenericSensorMotion` / `pushGeolocationSpeed` for the
+//! phone's sensors. Rows cross back as columns (`Float64Array`s, NaN where a row carries no new
+//! value); status and settings as plain JS objects through `serde-wasm-bindgen`. Errors are JS
+//! `Error`s, never panics.
 //!
 //! Part of the one binding module (`src/wasm/`); shares its conversions with the dashboard's
 //! [`super::Session`].
@@ -186,6 +187,25 @@ impl LiveSession {
         self.assembler
             .push_device_motion(time_s, acceleration, rotation, interval_ms)
             .map_err(|e| js_error("devicemotion", e))
+    }
+
+    /// Feeds one Generic Sensor API reading: the `Accelerometer`'s timestamp (s), x, y, z (m/s²,
+    /// specific force), the latest `Gyroscope` x, y, z in °/s (rad/s × 180/π) and the time since
+    /// the previous reading (ms). Same frame and rules as `pushDeviceMotion`, its own source label
+    /// (`"Generic Sensor API"`).
+    #[wasm_bindgen(js_name = pushGenericSensorMotion)]
+    pub fn push_generic_sensor_motion(
+        &mut self,
+        time_s: f64,
+        accelerometer_mps2: &[f64],
+        gyroscope_dps: &[f64],
+        interval_ms: f64,
+    ) -> Result<usize, JsError> {
+        let acceleration = triple("Accelerometer", accelerometer_mps2)?;
+        let rotation = triple("Gyroscope", gyroscope_dps)?;
+        self.assembler
+            .push_generic_sensor_motion(time_s, acceleration, rotation, interval_ms)
+            .map_err(|e| js_error("Generic Sensor API", e))
     }
 
     /// Feeds a GNSS speed (m/s) taken at `time_s` (page clock).
