@@ -9,6 +9,7 @@ import { Recorder } from "./recorder.js";
 import { COLORS, RIDE_CHANNELS, fmtTime } from "./common.js";
 import { ScreenAwake } from "./wake-lock.js";
 import { renderReasons, renderBound } from "./reasons.js";
+import { WorkerRequests } from "./worker-requests.js";
 
 const $ = (id) => document.getElementById(id);
 const COLUMN_NAMES = ["time_s", ...RIDE_CHANNELS];
@@ -49,8 +50,7 @@ const state = {
   disconnects: [], // {start_s, end_s, device}
   stored: null, // meta of a recording found on open
   windowS: 30,
-  csvWaiters: new Map(),
-  nextId: 1,
+  requests: new WorkerRequests(), // requests to the worker awaiting their reply
   pushErrors: 0,
   lastErrors: [],
   lastRecordMs: 0, // wall time of the latest source record
@@ -162,8 +162,12 @@ function flushOutbox() {
 function startWorker() {
   state.worker = new Worker(new URL("./live-worker.js", import.meta.url), { type: "module" });
   state.worker.onmessage = ({ data }) => onWorkerMessage(data);
-  state.worker.onerror = (e) =>
-    showError(`The live worker stopped: ${e.message ?? "unknown error"}`);
+  state.worker.onerror = (e) => {
+    const error = new Error(`The live worker stopped: ${e.message ?? "unknown error"}`);
+    showError(error.message);
+    // Nothing will answer the requests in flight: fail them rather than wait forever.
+    state.requests.failAll(error);
+  };
 }
 
 function onWorkerMessage(msg) {
@@ -200,23 +204,11 @@ function onWorkerMessage(msg) {
       state.dirty = true;
       if (msg.replay) state.replayDone?.();
       break;
-    case "calibration":
-    case "replay-file":
-    case "csv": {
-      const w = state.csvWaiters.get(msg.id);
-      state.csvWaiters.delete(msg.id);
-      w?.resolve(msg);
-      break;
-    }
-    case "error": {
-      // An error reply to a request rejects it (a failed download must not wait forever).
-      const w = msg.id != null ? state.csvWaiters.get(msg.id) : undefined;
-      state.csvWaiters.delete(msg.id);
-      showError(msg.message);
-      w?.reject(new Error(msg.message));
-      break;
-    }
     default:
+      // A reply to a request (csv, count, calibration, replay-file) settles it; an error reply
+      // rejects it (a failed download must not wait forever) and is shown either way.
+      if (msg.type === "error") showError(msg.message);
+      state.requests.settle(msg);
       break;
   }
 }
@@ -226,13 +218,9 @@ function requestCsv() {
 }
 
 /** Sends a request to the worker (after the pending records) and waits for its answer. */
-function ask(msg, transfer = []) {
+function ask({ type, ...payload }, transfer = []) {
   flushOutbox();
-  const id = state.nextId++;
-  return new Promise((resolve, reject) => {
-    state.csvWaiters.set(id, { resolve, reject });
-    state.worker.postMessage({ ...msg, id }, transfer);
-  });
+  return state.requests.send(state.worker, type, payload, transfer);
 }
 
 // -------------------------------------------------------------------- UI helpers
@@ -774,7 +762,13 @@ function requestCsvCount() {
 
 // -------------------------------------------------------------------- calibration export
 async function exportCalibration() {
-  const got = await ask({ type: "calibration", name: `veloframe-live-${startedStamp()}` });
+  let got;
+  try {
+    got = await ask({ type: "calibration", name: `veloframe-live-${startedStamp()}` });
+  } catch (e) {
+    showError(`The calibration could not be exported: ${e.message}`);
+    return;
+  }
   if (got.error) {
     showError(`No calibration yet: ${got.error}`);
     return;
@@ -832,7 +826,13 @@ async function resumeStored() {
 }
 
 async function download() {
-  const msg = await requestCsv();
+  let msg;
+  try {
+    msg = await requestCsv();
+  } catch (e) {
+    showError(`The ride CSV could not be made: ${e.message}`);
+    return;
+  }
   save(new Blob([msg.text], { type: "text/csv" }), `veloframe-live-${startedStamp()}.csv`);
   note(`Downloaded ${msg.samples} rows as ride CSV.`);
 }

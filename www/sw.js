@@ -19,6 +19,7 @@ const FILES = [
   "reasons.js",
   "wake-lock.js",
   "common.js",
+  "worker-requests.js",
   "manifest.webmanifest",
   "icons/icon-192.png",
   "icons/icon-512.png",

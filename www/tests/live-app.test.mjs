@@ -21,8 +21,11 @@ import {
 import { installMockBluetooth } from "./live/mock-bluetooth.mjs";
 
 const shared = sharedBrowserAndWasm();
-// Replay of a ride file against the same file through the dashboard binding (goal 0.3°).
-const REPLAY_VS_FILE_DEG = 0.65;
+// Replay of a ride file against the same file through the dashboard binding (goal 0.3°;
+// measured 0.52° and the file's 8 brakings, docs/live-page.md): what it reaches, so a regression
+// fails.
+const REPLAY_VS_FILE_DEG = 0.56;
+const REPLAY_VS_FILE_BRAKINGS = 1;
 
 function simulated(seed, durationS) {
   const sim = shared.vf.Session.simulate("commute_hills", BigInt(seed), durationS);
@@ -104,6 +107,10 @@ test("a ride file replayed as live at full speed gives the file's result, and it
     `replay of a 600 s ride at full speed: ${wallS.toFixed(1)} s wall time; ${apart.toFixed(2)}° from the file's result (live ${e.status}, ${e.events.braking_accepted} brakings; file ${file.status}, ${file.events.braking_accepted} brakings)`,
   );
   assert.ok(apart < REPLAY_VS_FILE_DEG, `replay ${apart.toFixed(2)}° from the file's result`);
+  assert.ok(
+    Math.abs(e.events.braking_accepted - file.events.braking_accepted) <= REPLAY_VS_FILE_BRAKINGS,
+    `brakings: replay ${e.events.braking_accepted}, file ${file.events.braking_accepted}`,
+  );
   const rows = await page.evaluate(() => window.veloframeLive.samples);
   assert.equal(rows, csv.trim().split("\n").length - 1, "one row per file row");
   // The wake lock was held during the replay and let go after it.
@@ -141,6 +148,70 @@ test("the wake lock is requested while a Bluetooth source records and released w
   await page.context().close();
 });
 
+/**
+ * Makes the live worker fail requests of type `mode.type`: the page's `Worker` is wrapped so such
+ * a request gets `{type: "error", id, message}` back ("reply") or the worker fires an `error`
+ * event and never answers ("die"). Other requests go to the real worker.
+ */
+function failWorkerRequests(mode) {
+  const Real = window.Worker;
+  window.Worker = class extends Real {
+    postMessage(msg, transfer) {
+      if (msg?.type !== mode.type) return super.postMessage(msg, transfer);
+      setTimeout(() => {
+        if (mode.how === "reply")
+          this.dispatchEvent(
+            new MessageEvent("message", {
+              data: { type: "error", id: msg.id, message: `stub: no ${msg.type}` },
+            }),
+          );
+        else this.dispatchEvent(new ErrorEvent("error", { message: "stub: worker died" }));
+      }, 50);
+    }
+  };
+}
+
+for (const how of ["reply", "die"]) {
+  test(`a CSV request whose worker ${how === "reply" ? "replies with an error" : "dies"} shows an error instead of waiting`, async () => {
+    const { csv } = simulated(3, 20);
+    const page = await newPage(shared.env.browser, {
+      init: [[failWorkerRequests, { type: "csv", how }]],
+    });
+    await openLive(page, shared.env.url);
+    const message = how === "reply" ? "stub: no csv" : "stub: worker died";
+    // The replay ends with a CSV request (to know the worker took every record): it must end.
+    await page
+      .locator("#replay-file")
+      .setInputFiles({ name: "short.csv", mimeType: "text/csv", buffer: Buffer.from(csv) });
+    await page.locator("#replay-start").click();
+    await page.waitForFunction(
+      () => !document.querySelector("#replay-start").disabled && !window.veloframeLive.replaying,
+      null,
+      { timeout: 30_000 },
+    );
+    const error = page.locator("#error");
+    assert.ok(await error.isVisible(), "the error is shown");
+    assert.match(await error.textContent(), new RegExp(message));
+    // The download button: a clear error, no file, no unhandled rejection.
+    await page.evaluate(() => (document.getElementById("error").textContent = ""));
+    let downloaded = false;
+    page.on("download", () => (downloaded = true));
+    await page.locator("#download").click();
+    await page.waitForFunction(
+      () => document.getElementById("error").textContent.includes("could not be made"),
+      null,
+      { timeout: 5_000 },
+    );
+    assert.match(
+      await error.textContent(),
+      new RegExp(`^The ride CSV could not be made: .*${message}`),
+    );
+    assert.equal(downloaded, false);
+    assert.deepEqual(page.problems, []);
+    await page.context().close();
+  });
+}
+
 test("offline: the service worker serves the page and the wasm module, and a replay still works", async () => {
   const { csv } = simulated(3, 60);
   const context = await shared.env.browser.newContext({
@@ -166,6 +237,7 @@ test("offline: the service worker serves the page and the wasm module, and a rep
   for (const f of [
     "/live.html",
     "/live.js",
+    "/worker-requests.js",
     "/pkg/wasm-full/veloframe_bg.wasm",
     "/manifest.webmanifest",
   ])
