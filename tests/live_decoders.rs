@@ -662,3 +662,29 @@ fn thingy_pressure_is_hpa_integer_plus_hundredths() {
         0,
     );
 }
+
+/// A steady wheel: one value per revolution, each the steady speed (to 1e-12); a rising rate
+/// spaces the later revolutions of a notification closer, and the last ends at the event time.
+#[test]
+fn csc_steady_wheel_gives_a_value_per_revolution_and_a_rising_rate_closer_revolutions() {
+    let mut d = decoder();
+    d.push(&wheel(0, 0), 0.0).unwrap();
+    for k in 1..=3u32 {
+        let u = d
+            .push(&wheel(3 * k, (1024 * k) as u16), f64::from(k))
+            .unwrap();
+        assert_eq!(u.speed_pulses.len(), 3);
+        for p in &u.speed_pulses {
+            assert!((p.value / (3.0 * 2.13) - 1.0).abs() < 1e-12, "{u:?}");
+        }
+    }
+    // 4 revolutions in the next second: the rate rises from 3 to 4 rev/s between the midpoints.
+    let u = d.push(&wheel(13, 4096), 4.0).unwrap();
+    let times: Vec<f64> = u.speed_pulses.iter().map(|p| p.time_s).collect();
+    let steps: Vec<f64> = times.windows(2).map(|w| w[1] - w[0]).collect();
+    assert!(steps.windows(2).all(|w| w[1] < w[0]), "{times:?}");
+    assert!(
+        (times[3] - 4.0).abs() < 1e-9,
+        "the last revolution ends at the event time"
+    );
+}
