@@ -16,12 +16,13 @@
 //! resynchronisation) the rate is constant: evenly spaced revolutions with the span's mean. The
 //! slope is limited so that no revolution's rate falls below a tenth of the mean.
 //!
-//! Measured with `tests/live_matches_file.rs` (the simulated 10-minute `commute_hills` ride, seed
-//! 7, and seeds 1–8 with the scratch harness described in `docs/live.md`): evenly spaced
-//! revolutions with the span's mean — which the estimator sees as *one* update per notification,
-//! at the first revolution, since it counts only changes of value — came 0.43° (mean over seeds
-//! 1–8) from the file's mounting and 1.6 brakings off; the linear rate 0.32° and 1.1 brakings;
-//! only the last revolution, with the span's mean, 0.41° and 1.25.
+//! Measured (docs/live.md, "Event times on the sample clock"; seeds 1–8 of the simulated 10-minute
+//! `commute_hills` ride, clean link, speeds put on the file's rows by a scratch harness): evenly
+//! spaced revolutions with the span's mean — which the estimator sees as *one* update per
+//! notification, at the first revolution, since it counts only changes of value — came 0.43°
+//! (mean) from the file's mounting and 1.6 brakings off; the linear rate 0.32° and 1.1 brakings;
+//! only the last revolution, with the span's mean, 0.41° and 1.25. Through the assembler
+//! (`tests/live_matches_file.rs`, seed 7) the linear rate gives 0.52° and the file's 8 brakings.
 
 /// One revolution: its end time (receive clock, s) and the mean rate over it (revolutions/s).
 #[derive(Debug, Clone, Copy, PartialEq)]
