@@ -18,6 +18,7 @@ use std::ops::{Add, Sub};
 use nalgebra::{Matrix3, Matrix4, SMatrix, SVector};
 
 use super::blocks::{Blocks, MIN_BLOCKS};
+use super::solve::tangent_basis;
 
 use super::speed::SpeedUpdate;
 use crate::frame::Vec3;
@@ -118,6 +119,37 @@ impl Sums {
         Some((inverse * self.ptm, inverse))
     }
 
+    /// The forward axis of a fit on `(1, u, h)` only (for one sign of `u`, where `u²` would be
+    /// nearly collinear with `u`), with its covariance from the residuals (tangent plane, rad²);
+    /// `None` without enough spans or spread of `u`.
+    fn linear_axis(&self) -> Option<(Vec3, Matrix3<f64>)> {
+        let n = self.n;
+        if n < MIN_SPANS {
+            return None;
+        }
+        let mean_u = self.ptp[(0, 1)] / n;
+        if self.ptp[(1, 1)] / n - mean_u * mean_u < MIN_U_STD_MPS2 * MIN_U_STD_MPS2 {
+            return None;
+        }
+        let ptp: Matrix3<f64> = self.ptp.fixed_view::<3, 3>(0, 0).into_owned();
+        let ptm: Matrix3<f64> = self.ptm.fixed_view::<3, 3>(0, 0).into_owned();
+        let ridge = Matrix3::from_diagonal(&Vec3::new(0.0, 0.0, 1e-6 * n));
+        let inverse = (ptp + ridge).try_inverse()?;
+        let beta = inverse * ptm;
+        let slope = beta.row(1).transpose();
+        let length = slope.norm();
+        if !LENGTH_RANGE.contains(&length) {
+            return None;
+        }
+        let x = slope / length;
+        let project = Matrix3::identity() - x * x.transpose();
+        let residual = (self.mtm - beta.transpose() * ptm) / (n - 3.0).max(1.0);
+        Some((
+            x,
+            project * residual * project * (inverse[(1, 1)] / (length * length)),
+        ))
+    }
+
     /// The unit forward axis of these sums (the direction of the `u` coefficient).
     fn direction(&self) -> Option<Vec3> {
         let (beta, _) = self.solve()?;
@@ -149,12 +181,17 @@ impl Sub for Sums {
     }
 }
 
+/// χ² 95 % quantile for one degree of freedom.
+const CHI2_1_95: f64 = 3.841;
+
 /// The fit of `m` on `(1, u, h)` over every span at one speedometer lag, kept per block of
 /// minute for the jackknife.
 #[derive(Debug, Clone, Default)]
 struct LagFit {
     total: Sums,
     blocks: Blocks<Sums>,
+    /// The spans slowing down (u < 0) and speeding up (u ≥ 0), for the nonlinearity check.
+    halves: [Sums; 2],
 }
 
 /// The fitted forward axis, with its covariance (sensor frame, rad²) and the independent blocks
@@ -172,6 +209,8 @@ impl LagFit {
         one.push(p, m);
         self.total = self.total + one;
         self.blocks.add(span.start_s, &one);
+        let half = usize::from(p[1] >= 0.0);
+        self.halves[half] = self.halves[half] + one;
     }
 
     /// Sum of squared residuals of the fit, (m/s²)².
@@ -209,10 +248,39 @@ impl LagFit {
             Some(jack) => (larger(&jack, &independent), self.blocks.len()),
             None => (independent, self.blocks.len().max(2)),
         };
+        let covariance = covariance + self.nonlinearity(&x);
         Some(FittedAxis {
             x_sf: x,
             covariance,
             blocks,
+        })
+    }
+
+    /// What the scatter cannot show: a response that is not linear in `u` (the frame pitching
+    /// under braking but not when speeding up, a fork diving, the road rising as the bike slows)
+    /// tilts the fitted axis by the same amount however long the ride. The axes fitted to the
+    /// slowing and to the speeding-up spans alone differ by it; where the difference is more than
+    /// their noise explains (95 %), the rest, halved, is added as a systematic covariance
+    /// (tangent plane, rad²).
+    fn nonlinearity(&self, x: &Vec3) -> Matrix3<f64> {
+        let (Some((xa, ca)), Some((xb, cb))) =
+            (self.halves[0].linear_axis(), self.halves[1].linear_axis())
+        else {
+            return Matrix3::zeros();
+        };
+        let xb = if xb.dot(&xa) < 0.0 { -xb } else { xb };
+        let (u, v) = tangent_basis(x);
+        let noise = ca + cb;
+        [u, v].iter().fold(Matrix3::zeros(), |c, e| {
+            let d = e.dot(&(xa - xb));
+            let n = e.dot(&(noise * e));
+            // Only a difference the noise does not explain (95 %, χ²₁): a clean ride adds nothing.
+            let systematic = if d * d > CHI2_1_95 * n {
+                (d * d - n) / 4.0
+            } else {
+                0.0
+            };
+            c + e * e.transpose() * systematic
         })
     }
 
