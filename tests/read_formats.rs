@@ -4,7 +4,9 @@
 mod read_support;
 
 use read_support::*;
-use veloframe::read::{read_ride, read_ride_files, write_canonical_csv, CanonicalCsvReader};
+use veloframe::read::{
+    read_ride, read_ride_files, write_canonical_csv, CanonicalCsvReader, SpeedSource,
+};
 use veloframe::{Sample, Warning};
 
 fn codes(warnings: &[Warning]) -> Vec<&str> {
@@ -42,7 +44,7 @@ fn canonical_fixture_reads_back_bit_identical() {
     assert_eq!(ride.samples, truth());
     assert!(ride.warnings.is_empty(), "{:?}", ride.warnings);
     assert!(ride.channels.has_speed && ride.channels.has_cadence && ride.channels.has_pressure);
-    assert_eq!(ride.channels.speed_source, "wheel");
+    assert_eq!(ride.channels.speed_source, SpeedSource::Wheel);
     assert_eq!(
         ride.samples
             .iter()
@@ -114,7 +116,7 @@ fn canonical_columns_in_any_order_with_extras_and_empty_optionals() {
     );
     assert_eq!(ride.samples[1].cadence_rpm, Some(88.0));
     assert!(!ride.channels.has_speed && ride.channels.has_cadence);
-    assert_eq!(ride.channels.speed_source, "none");
+    assert_eq!(ride.channels.speed_source, SpeedSource::None);
 }
 
 #[test]
@@ -202,7 +204,7 @@ fn phyphox_zip_merges_gyroscope_pressure_and_gps_speed_onto_the_accelerometer() 
         .find(|w| w.code == "outside_overlap")
         .unwrap();
     assert_eq!(outside.count, 1);
-    assert_eq!(ride.channels.speed_source, "gps");
+    assert_eq!(ride.channels.speed_source, SpeedSource::Gps);
     assert!(ride.channels.has_pressure && !ride.channels.has_cadence);
     for (got, want) in ride.samples.iter().zip(&truth[1..]) {
         assert_close(got.time_s, want.time_s, 1e-12, "time");
@@ -303,7 +305,7 @@ fn sensor_logger_zip_adds_gravity_to_the_gravity_free_accelerometer() {
             assert_close(a, b, 1e-8, "pressure");
         }
     }
-    assert_eq!(ride.channels.speed_source, "gps");
+    assert_eq!(ride.channels.speed_source, SpeedSource::Gps);
 }
 
 #[test]
@@ -362,7 +364,7 @@ fn fit_with_calibrated_imu_values_and_wheel_speed() {
     assert_eq!(ride.format, "fit");
     let truth = truth();
     assert_eq!(ride.samples.len(), truth.len());
-    assert_eq!(ride.channels.speed_source, "wheel");
+    assert_eq!(ride.channels.speed_source, SpeedSource::Wheel);
     assert!(ride.channels.has_speed && ride.channels.has_cadence && ride.channels.has_pressure);
     let c = codes(&ride.warnings);
     assert!(
@@ -471,5 +473,5 @@ fn a_tab_separated_canonical_file_reads_exactly_through_the_dialect_path() {
     assert_eq!(ride.format, "csv");
     assert_eq!(ride.samples, truth[..200]);
     assert!(ride.warnings.is_empty(), "{:?}", ride.warnings);
-    assert_eq!(ride.channels.speed_source, "wheel");
+    assert_eq!(ride.channels.speed_source, SpeedSource::Wheel);
 }

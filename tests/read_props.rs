@@ -52,7 +52,9 @@ fn check_ride(ride: &Ride) {
         ride.channels.has_pressure,
         ride.samples.iter().any(|s| s.pressure_pa.is_some())
     );
-    assert!(["wheel", "gps", "none"].contains(&ride.channels.speed_source.as_str()));
+    // Typed: one of the three sources (the JSON spells them "wheel", "gps", "none").
+    let json = serde_json::to_value(ride.channels.speed_source).unwrap();
+    assert!(["wheel", "gps", "none"].contains(&json.as_str().unwrap()));
     assert!(
         ["canonical_csv", "csv", "phyphox", "sensor_logger", "fit"].contains(&ride.format.as_str())
     );

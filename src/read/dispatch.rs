@@ -10,6 +10,7 @@ use super::merge;
 use super::ride::{finish_ride, parse_error, Ride};
 use super::sniff::{binary_reason, first_content_line, is_zip, UNKNOWN_FORMAT};
 use super::table::{split_cells, Flavour, ParsedTable};
+use super::units::SpeedSource;
 use crate::error::{location, Warnings};
 use crate::{Error, Result};
 
@@ -57,7 +58,7 @@ fn read_canonical(bytes: &[u8], source_name: &str) -> Result<Ride> {
         warnings,
         "canonical_csv",
         source_name,
-        "wheel",
+        SpeedSource::Wheel,
         rows,
     )
 }

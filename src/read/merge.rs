@@ -400,7 +400,7 @@ fn interpolate_onto(times: &[f64], series: &Series3) -> (Vec<Option<[f64; 3]>>, 
 
 /// The merged samples, the line of each (in the accelerometer's file), that file's name, and
 /// the speed source (`"wheel"`, `"gps"`, `"none"`).
-pub(crate) type Merged = (Vec<Sample>, Vec<Option<u64>>, String, &'static str);
+pub(crate) type Merged = (Vec<Sample>, Vec<Option<u64>>, String, SpeedSource);
 
 /// Merges the streams onto the accelerometer's timeline. Returns the samples, the line of
 /// each (in the accelerometer's file), and the speed source.
@@ -464,11 +464,11 @@ pub(crate) fn merge(
     }
     let times: Vec<f64> = samples.iter().map(|s| s.time_s).collect();
     let tolerance = median_step(&times);
-    let mut speed_source = "none";
+    let mut speed_source = SpeedSource::None;
     if let Some((src, events)) = &streams.speed {
         if !events.values.is_empty() {
             speed_source = match src {
-                SpeedSource::Wheel => "wheel",
+                SpeedSource::Wheel | SpeedSource::None => *src,
                 SpeedSource::Gps => {
                     warnings.note(
                         "gps_speed",
@@ -477,7 +477,7 @@ pub(crate) fn merge(
                             .into(),
                         &events.source,
                     );
-                    "gps"
+                    SpeedSource::Gps
                 }
             };
         }

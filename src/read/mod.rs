@@ -43,6 +43,7 @@ pub use stream::{stream_ride, StreamOptions};
 /// The dialect reader's cell splitting, public for `examples/dialect_split_speed.rs` only.
 #[doc(hidden)]
 pub use table::split_cells;
+pub use units::SpeedSource;
 // The limits' home is `crate::limits`; re-exported here where readers have always found them.
 pub use crate::error::MAX_WARNING_LOCATIONS;
 pub use crate::limits::{

@@ -3,6 +3,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use super::units::SpeedSource;
 use crate::error::{location, Warnings};
 use crate::{Error, Result, Sample, Warning};
 
@@ -16,11 +17,11 @@ pub struct Channels {
     /// At least one sample carries a pressure reading.
     pub has_pressure: bool,
     /// Where speed comes from: `"wheel"`, `"gps"` or `"none"`.
-    pub speed_source: String,
+    pub speed_source: SpeedSource,
 }
 
 impl Channels {
-    pub(crate) fn of(samples: &[Sample], speed_source: &str) -> Self {
+    pub(crate) fn of(samples: &[Sample], speed_source: SpeedSource) -> Self {
         let mut seen = RideTally::default();
         samples.iter().for_each(|s| seen.see(s));
         seen.channels(speed_source)
@@ -58,12 +59,16 @@ impl RideTally {
             .map_or(0.0, |first| self.last_time_s - first)
     }
 
-    pub(crate) fn channels(&self, speed_source: &str) -> Channels {
+    pub(crate) fn channels(&self, speed_source: SpeedSource) -> Channels {
         Channels {
             has_speed: self.has_speed,
             has_cadence: self.has_cadence,
             has_pressure: self.has_pressure,
-            speed_source: if self.has_speed { speed_source } else { "none" }.to_string(),
+            speed_source: if self.has_speed {
+                speed_source
+            } else {
+                SpeedSource::None
+            },
         }
     }
 }
@@ -143,7 +148,7 @@ pub(crate) fn finish_ride(
     warnings: Warnings,
     format: &str,
     source_name: &str,
-    speed_source: &str,
+    speed_source: SpeedSource,
     rows_seen: u64,
 ) -> Result<Ride> {
     if samples.is_empty() {

@@ -11,6 +11,7 @@ use super::dispatch::read_ride;
 use super::parallel::{self, Plan};
 use super::ride::{no_samples_error, RideSummary, RideTally};
 use super::sniff::{is_canonical_start, TEXT_HEAD_BYTES};
+use super::units::SpeedSource;
 use crate::{Error, Result, Sample};
 
 /// How [`stream_ride`] reads.
@@ -97,7 +98,7 @@ fn stream_canonical<R: Read + Send>(
         warnings: warnings.into_vec(),
         format: "canonical_csv".to_string(),
         source_name: source_name.to_string(),
-        channels: tally.channels("wheel"),
+        channels: tally.channels(SpeedSource::Wheel),
         samples: tally.samples(),
         duration_s: tally.duration_s(),
     })

@@ -16,11 +16,16 @@ pub(crate) enum AccelerationKind {
     Unknown,
 }
 
-/// Where a speed comes from.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub(crate) enum SpeedSource {
+/// Where a ride's speed comes from (serialised as `"wheel"`, `"gps"`, `"none"`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SpeedSource {
+    /// A wheel sensor (reed switch, hall sensor, CSC), or a speed column without a GPS name.
     Wheel,
+    /// A GPS (or a phone's location) speed: slower and later than a wheel sensor.
     Gps,
+    /// The ride has no speed.
+    None,
 }
 
 /// The quantity a column holds.

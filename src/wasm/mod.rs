@@ -77,7 +77,7 @@ export interface Calibration {
 /** A ride as read: what it is, what the reader noticed, and its samples as columns. */
 export interface RideData {
   source_name: string; format: string; samples: number; duration_s: number;
-  channels: { has_speed: boolean; has_cadence: boolean; has_pressure: boolean; speed_source: string };
+  channels: { has_speed: boolean; has_cadence: boolean; has_pressure: boolean; speed_source: "wheel" | "gps" | "none" };
   warnings: { code: string; message: string; count: number; [key: string]: unknown }[];
   columns: Columns;
 }

@@ -2,6 +2,7 @@
 
 use wasm_bindgen::prelude::*;
 
+use crate::read::SpeedSource;
 use crate::sim::{Scenario, SimulatedRide};
 use crate::Error;
 
@@ -53,11 +54,10 @@ pub fn simulate_ride(scenario: &str, seed: u64, duration_s: f64) -> Result<JsVal
         has_cadence: has(|s| s.cadence_rpm),
         has_pressure: has(|s| s.pressure_pa),
         speed_source: if has(|s| s.speed_mps) {
-            "wheel"
+            SpeedSource::Wheel
         } else {
-            "none"
-        }
-        .to_string(),
+            SpeedSource::None
+        },
     };
     let read = crate::read::Ride {
         samples,
