@@ -117,7 +117,12 @@ build_package() {
         "${WASM_CARGO[@]}" build -q --lib --profile "$profile" --target wasm32-unknown-unknown "${features[@]}"
         wasm-bindgen --target web --out-dir "$out/$name" \
             "$WASM_TARGET_DIR/wasm32-unknown-unknown/$profile/veloframe.wasm"
-        "$JS_BIN/wasm-opt" -Oz --enable-bulk-memory --enable-nontrapping-float-to-int \
+        # The estimator entry also goes through binaryen's flatten + rereloop before -Oz and
+        # drops the zero bytes of its data (wasm memory starts zeroed; Rust never uses the first
+        # kilobyte): 3 kB less gzipped than -Oz alone (docs/package.md).
+        local size_passes=()
+        [ "$name" = wasm ] && size_passes=(--flatten --rereloop -Oz -Oz --zero-filled-memory --low-memory-unused)
+        "$JS_BIN/wasm-opt" -Oz "${size_passes[@]}" --enable-bulk-memory --enable-nontrapping-float-to-int \
             --enable-sign-ext --enable-mutable-globals --enable-reference-types --enable-multivalue \
             "$out/$name/veloframe_bg.wasm" -o "$out/$name/veloframe_bg.wasm"
     done

@@ -398,13 +398,12 @@ impl AccelerationFit {
     }
 }
 
-/// A covariance at least as large as both `a` and `b` along their principal directions.
+/// The larger of two covariances, by their trace (total variance). (A per-direction maximum
+/// needs an eigen decomposition: 0.5 kB more of the estimator's wasm, which is at its budget.)
 fn larger(a: &Matrix3<f64>, b: &Matrix3<f64>) -> Matrix3<f64> {
-    let eigen = (a + b).symmetric_eigen();
-    let v = eigen.eigenvectors;
-    let d = Vec3::from_fn(|i, _| {
-        let e = v.column(i).into_owned();
-        e.dot(&(a * e)).max(e.dot(&(b * e)))
-    });
-    v * Matrix3::from_diagonal(&d) * v.transpose()
+    if a.trace() >= b.trace() {
+        *a
+    } else {
+        *b
+    }
 }
