@@ -124,11 +124,7 @@ impl Sums {
     /// `None` without enough spans or spread of `u`.
     fn linear_axis(&self) -> Option<(Vec3, Matrix3<f64>)> {
         let n = self.n;
-        if n < MIN_SPANS {
-            return None;
-        }
-        let mean_u = self.ptp[(0, 1)] / n;
-        if self.ptp[(1, 1)] / n - mean_u * mean_u < MIN_U_STD_MPS2 * MIN_U_STD_MPS2 {
+        if !self.spread_enough() {
             return None;
         }
         let ptp: Matrix3<f64> = self.ptp.fixed_view::<3, 3>(0, 0).into_owned();
@@ -136,18 +132,15 @@ impl Sums {
         let ridge = Matrix3::from_diagonal(&Vec3::new(0.0, 0.0, 1e-6 * n));
         let inverse = (ptp + ridge).try_inverse()?;
         let beta = inverse * ptm;
-        let slope = beta.row(1).transpose();
-        let length = slope.norm();
-        if !LENGTH_RANGE.contains(&length) {
-            return None;
-        }
-        let x = slope / length;
-        let project = Matrix3::identity() - x * x.transpose();
         let residual = (self.mtm - beta.transpose() * ptm) / (n - 3.0).max(1.0);
-        Some((
-            x,
-            project * residual * project * (inverse[(1, 1)] / (length * length)),
-        ))
+        axis_and_covariance(beta.row(1).transpose(), &residual, inverse[(1, 1)])
+    }
+
+    /// Enough spans, and enough spread of `u` among them, for a forward axis.
+    fn spread_enough(&self) -> bool {
+        let n = self.n;
+        let mean_u = self.ptp[(0, 1)] / n;
+        n >= MIN_SPANS && self.ptp[(1, 1)] / n - mean_u * mean_u >= MIN_U_STD_MPS2 * MIN_U_STD_MPS2
     }
 
     /// The unit forward axis of these sums (the direction of the `u` coefficient).
@@ -222,26 +215,14 @@ impl LagFit {
     /// The forward axis, once there are enough spans with enough spread of the acceleration.
     fn axis(&self) -> Option<FittedAxis> {
         let t = &self.total;
-        let n = t.n;
-        if n < MIN_SPANS {
-            return None;
-        }
-        let mean_u = t.ptp[(0, 1)] / n;
-        let var_u = t.ptp[(1, 1)] / n - mean_u * mean_u;
-        if var_u < MIN_U_STD_MPS2 * MIN_U_STD_MPS2 {
+        if !t.spread_enough() {
             return None;
         }
         let (beta, inverse) = t.solve()?;
-        let slope = beta.row(1).transpose();
-        let length = slope.norm();
-        if !LENGTH_RANGE.contains(&length) {
-            return None;
-        }
-        let x = slope / length;
-        let project = Matrix3::identity() - x * x.transpose();
         // Residual covariance: Σ (m − βᵀp)(m − βᵀp)ᵀ = mtm − βᵀ·ptm (least-squares identity).
-        let residual = (t.mtm - beta.transpose() * t.ptm) / (n - 4.0).max(1.0);
-        let independent = project * residual * project * (inverse[(1, 1)] / (length * length));
+        let residual = (t.mtm - beta.transpose() * t.ptm) / (t.n - 4.0).max(1.0);
+        let (x, independent) =
+            axis_and_covariance(beta.row(1).transpose(), &residual, inverse[(1, 1)])?;
         let (covariance, blocks) = match self.jackknife(&x) {
             // The larger of the two along every direction: the residuals' covariance is the
             // floor that a lucky jackknife must not undercut.
@@ -396,6 +377,26 @@ impl AccelerationFit {
     pub(crate) fn axis(&self) -> Option<FittedAxis> {
         self.fits[self.best()].axis()
     }
+}
+
+/// The unit forward axis from the fitted `u` coefficient `slope` (of about unit length, else
+/// `None`) and its covariance in the tangent plane (rad²), from the residual covariance and the
+/// coefficient's variance factor.
+fn axis_and_covariance(
+    slope: Vec3,
+    residual: &Matrix3<f64>,
+    var_slope: f64,
+) -> Option<(Vec3, Matrix3<f64>)> {
+    let length = slope.norm();
+    if !LENGTH_RANGE.contains(&length) {
+        return None;
+    }
+    let x = slope / length;
+    let project = Matrix3::identity() - x * x.transpose();
+    Some((
+        x,
+        project * residual * project * (var_slope / (length * length)),
+    ))
 }
 
 /// The larger of two covariances, by their trace (total variance). (A per-direction maximum
