@@ -297,7 +297,7 @@ const LAG_EVIDENCE: f64 = 20.0;
 
 /// One span's accelerometer at one lag: mean specific force and mean rate (deg/s, bias removed),
 /// sensor frame.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone, Copy, Default)]
 pub(crate) struct LaggedMeans {
     pub specific_force_mps2: Vec3,
     pub rate_dps: Vec3,
@@ -313,10 +313,16 @@ pub(crate) struct AccelerationFit {
 
 impl AccelerationFit {
     /// Adds one span with the accelerometer at every lag (`means[k]` at `LAGS_S[k]`).
-    pub(crate) fn add(&mut self, span: &Span, means: &[LaggedMeans], gravity_sf: &Vec3) {
+    /// Returns whether the span was taken (not one with fast rotation).
+    pub(crate) fn add(
+        &mut self,
+        span: &Span,
+        means: &[LaggedMeans; LAGS_S.len()],
+        gravity_sf: &Vec3,
+    ) -> bool {
         let fast = means.iter().any(|m| m.rate_dps.norm() > MAX_RATE_DPS);
-        if fast || means.len() != LAGS_S.len() || gravity_sf.norm() == 0.0 {
-            return;
+        if fast || gravity_sf.norm() == 0.0 {
+            return false;
         }
         let g = STANDARD_GRAVITY_MPS2;
         let up = gravity_sf.normalize();
@@ -328,6 +334,7 @@ impl AccelerationFit {
             fit.add(span, &p, &m.specific_force_mps2);
         }
         self.spans += 1;
+        true
     }
 
     /// The index of the best lag, once there are enough spans (else lag 0). A lag other than 0

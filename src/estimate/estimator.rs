@@ -317,24 +317,20 @@ impl Estimator {
     /// [`RESOLVE_EVERY_SPANS`] spans (the other events resolve at once).
     fn evaluate_span(&mut self, span: &Span) {
         let gyro_bias = self.gyro_bias();
-        let mut means = [None; LAGS_S.len()];
+        let mut means = [LaggedMeans::default(); LAGS_S.len()];
         for (m, lag) in means.iter_mut().zip(LAGS_S) {
-            *m = window_stats(&self.ring, span.start_s - lag, span.end_s - lag, gyro_bias).map(
-                |w| LaggedMeans {
-                    specific_force_mps2: w.mean_accelerometer_mps2,
-                    rate_dps: w.mean_rate_dps,
-                },
-            );
+            let Some(w) = window_stats(&self.ring, span.start_s - lag, span.end_s - lag, gyro_bias)
+            else {
+                return;
+            };
+            *m = LaggedMeans {
+                specific_force_mps2: w.mean_accelerometer_mps2,
+                rate_dps: w.mean_rate_dps,
+            };
         }
-        if means.iter().any(Option::is_none) {
-            return;
-        }
-        let means = means.map(|m| m.expect("checked above"));
         let gravity = self.gravity_sf();
         let fit = &mut self.evidence.acceleration;
-        let before = fit.spans;
-        fit.add(span, &means, &gravity);
-        let added = fit.spans > before;
+        let added = fit.add(span, &means, &gravity);
         if added && fit.spans % RESOLVE_EVERY_SPANS == 0 && self.solution.rotation.is_some() {
             self.resolve();
         }
