@@ -82,3 +82,27 @@ fn handlebar_phone_is_recognised() {
     let err = orientation_error_deg(&est, &ride);
     assert!(err < 3.0, "handlebar orientation error {err}°");
 }
+
+/// A remount the brakings cannot split (GPS speed, few clean brakings on either side; seed 6 of
+/// the accuracy benchmark came out 171° off with a 95 % bound of 8°): the speed changes' fit and
+/// the brakings then point far apart, and the estimator restarts instead of answering.
+#[test]
+fn remount_unseen_by_brakings_is_no_confident_answer() {
+    let scenario = Scenario::named("remount")
+        .and_then(|s| s.with_variant("gps_speed"))
+        .expect("scenario");
+    let ride = simulate(&scenario, 6, 900.0);
+    let est = estimate(&ride);
+    assert!(
+        est.warnings.iter().any(|w| w.code == "mounting_changed"),
+        "{:?}",
+        est.warnings
+    );
+    if est.rotation_sf_to_bf.is_some() {
+        let err = orientation_error_deg(&est, &ride);
+        let bound = est
+            .orientation_bound_95_deg
+            .expect("a bound with the orientation");
+        assert!(err <= bound, "error {err}° beyond the bound {bound}°");
+    }
+}

@@ -864,6 +864,13 @@ impl Estimator {
                 self.mark_braking_outliers();
                 self.restart_evidence(note, keep_from);
             }
+            Resolved::Conflict { angle_deg } => {
+                let last = self.last_time_s;
+                let note = format!(
+                    "t={last:.1} the speed changes and the brakings point {angle_deg:.0}° apart"
+                );
+                self.restart_evidence(note, self.evidence.brakings.len());
+            }
         }
     }
 

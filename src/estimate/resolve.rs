@@ -22,6 +22,11 @@ use crate::STANDARD_GRAVITY_MPS2;
 
 /// The acceleration fit replaces the braking consensus when the two axes are this close, deg.
 const FIT_AGREEMENT_DEG: f64 = 5.0;
+/// Beyond this angle the fit and the braking consensus cannot both hold for one mounting: a lag,
+/// a dip or a lever arm moves either by a few degrees, not tens. The sensor moved (a remount
+/// about the vertical, which gravity does not show, with too few brakings on one side to split
+/// them) or the mount is not rigid; the evidence restarts.
+const FIT_CONFLICT_DEG: f64 = 20.0;
 
 /// What the last solve found (cached so that snapshots and `correct` are cheap).
 #[derive(Debug, Clone, Default)]
@@ -62,6 +67,11 @@ pub(crate) enum Resolved {
     Remounted {
         keep_from: usize,
     },
+    /// The speed changes' fit and the brakings give forward axes this far apart (deg): restart
+    /// with nothing.
+    Conflict {
+        angle_deg: f64,
+    },
 }
 
 /// The forward axis with its covariance (sensor frame, rad²).
@@ -76,6 +86,9 @@ struct Forward {
 pub(crate) fn resolve(ev: &mut Evidence, ctx: &Context) -> Resolved {
     let s = ctx.settings;
     update_consensus(ev, s);
+    if let Some(angle_deg) = fit_conflict_deg(ev, s) {
+        return Resolved::Conflict { angle_deg };
+    }
     let mut sol = Solution::default();
     if let Some(problem) = braking_rigidity(ev, s) {
         match problem {
@@ -122,6 +135,18 @@ fn update_consensus(ev: &mut Evidence, s: &Settings) {
         .as_ref()
         .map(|f| f.outlier.iter().filter(|o| !**o).count())
         .unwrap_or(0);
+}
+
+/// The angle between the fit's and the brakings' forward axes when it is beyond
+/// [`FIT_CONFLICT_DEG`] (robust method).
+fn fit_conflict_deg(ev: &Evidence, s: &Settings) -> Option<f64> {
+    if s.method != Method::Robust {
+        return None;
+    }
+    let consensus = ev.forward.as_ref()?;
+    let fit = ev.acceleration.axis()?;
+    let angle = fit.x_sf.angle(&consensus.x_sf).to_degrees();
+    (angle > FIT_CONFLICT_DEG).then_some(angle)
 }
 
 enum Rigidity {
