@@ -177,14 +177,13 @@ pub(crate) fn braking_vector(
     }
 }
 
-/// The braking's deceleration vector with its windows taken each lag of [`LAGS_S`] earlier (`None`
-/// where the ring no longer holds them), so that the vector can follow the speedometer's lag when
-/// the fit finds it later in the ride.
+/// The braking's deceleration vector (robust method) with its windows taken each lag of [`LAGS_S`]
+/// earlier (`None` where the ring no longer holds them), so that the vector can follow the
+/// speedometer's lag when the fit finds it later in the ride.
 pub(crate) fn vectors_at_lags(
     ring: &Ring<ImuRecord>,
     c: &BrakingCandidate,
     gyro_bias_dps: Vec3,
-    method: Method,
 ) -> [Option<Vec3>; LAGS_S.len()] {
     LAGS_S.map(|lag| {
         let st = braking_stats(
@@ -194,7 +193,7 @@ pub(crate) fn vectors_at_lags(
             c.end_s - lag,
             gyro_bias_dps,
         )?;
-        Some(corrected_deceleration(&st, method))
+        Some(corrected_deceleration(&st, Method::Robust))
     })
 }
 

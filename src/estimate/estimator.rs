@@ -580,12 +580,16 @@ impl Estimator {
             (None, Some(a)) => {
                 event.accepted = true;
                 let index = self.log.add(event, None);
-                let lags = vectors_at_lags(&self.ring, &c, gb, self.settings.method);
-                let b = BrakingVector {
+                // Only the robust method follows the lag.
+                let at_lags = match self.settings.method {
+                    Method::Robust => vectors_at_lags(&self.ring, &c, gb),
+                    Method::Paper => Default::default(),
+                };
+                self.evidence.add_braking(BrakingVector {
                     deceleration_sf: a,
                     event_index: index,
-                };
-                self.evidence.add_braking(b, lags);
+                    at_lags,
+                });
                 self.resolve();
             }
             (rejection, _) => {

@@ -3,7 +3,7 @@
 
 use nalgebra::{Matrix3, SMatrix, SVector};
 
-use super::acceleration::{AccelerationFit, LAGS_S};
+use super::acceleration::AccelerationFit;
 use super::bias::BiasState;
 use super::blocks::Blocks;
 use super::handlebar::HandlebarCheck;
@@ -31,8 +31,6 @@ pub(crate) struct Evidence {
     /// Every braking vector that passed the checks (outliers against the consensus included,
     /// flagged by `forward`).
     pub brakings: Vec<BrakingVector>,
-    /// Each braking's vector at every lag of `LAGS_S` (same order as `brakings`).
-    pub braking_lags: Vec<[Option<Vec3>; LAGS_S.len()]>,
     /// The lag (index in `LAGS_S`) that `brakings`' vectors are taken at.
     pub braking_lag: usize,
     /// The braking consensus (recomputed only when `brakings` changed).
@@ -81,10 +79,9 @@ impl Evidence {
         self.sway_duration_s += duration_s;
     }
 
-    /// Adds an accepted braking: its vector at the current lag and at every lag.
-    pub(crate) fn add_braking(&mut self, b: BrakingVector, lags: [Option<Vec3>; LAGS_S.len()]) {
+    /// Adds an accepted braking.
+    pub(crate) fn add_braking(&mut self, b: BrakingVector) {
         self.brakings.push(b);
-        self.braking_lags.push(lags);
         self.forward_dirty = true;
     }
 
@@ -93,8 +90,8 @@ impl Evidence {
         if index == self.braking_lag {
             return;
         }
-        for (b, lags) in self.brakings.iter_mut().zip(&self.braking_lags) {
-            if let Some(v) = lags.get(index).copied().flatten() {
+        for b in &mut self.brakings {
+            if let Some(v) = b.at_lags.get(index).copied().flatten() {
                 b.deceleration_sf = v;
             }
         }
@@ -107,14 +104,10 @@ impl Evidence {
     pub(crate) fn restart(&mut self, keep_from: usize) -> Vec<BrakingVector> {
         let keep_from = keep_from.min(self.brakings.len());
         let keep = self.brakings.split_off(keep_from);
-        let keep_lags = self
-            .braking_lags
-            .split_off(keep_from.min(self.braking_lags.len()));
         let dropped = std::mem::replace(&mut self.brakings, keep);
         let brakings = std::mem::take(&mut self.brakings);
         *self = Evidence {
             brakings,
-            braking_lags: keep_lags,
             braking_lag: self.braking_lag,
             forward_dirty: true,
             ..Evidence::new()

@@ -2,13 +2,18 @@
 
 use nalgebra::{Matrix2, Matrix3, Rotation3, SymmetricEigen};
 
+use super::acceleration::LAGS_S;
 use crate::frame::{rotation_from_bike_axes, Vec3};
 
 /// An accepted braking's deceleration vector.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct BrakingVector {
+    /// At the speedometer lag the evidence is at (`Evidence::braking_lag`).
     pub deceleration_sf: Vec3,
     pub event_index: usize,
+    /// The vector with the windows taken each lag of [`LAGS_S`] earlier (robust method; `None`
+    /// where the ring no longer held them), for when the fit finds the lag later in the ride.
+    pub at_lags: [Option<Vec3>; LAGS_S.len()],
 }
 
 /// Combination of the braking vectors.
@@ -190,6 +195,7 @@ mod tests {
             .map(|k| BrakingVector {
                 deceleration_sf: rt * Vec3::new(-1.5, 0.02 * k as f64, -0.1),
                 event_index: k,
+                at_lags: Default::default(),
             })
             .collect();
         let fwd = forward_axis(&braking, true, 8.0).unwrap();
@@ -225,11 +231,13 @@ mod tests {
             .map(|k| BrakingVector {
                 deceleration_sf: Vec3::new(-1.0, 0.0, -1.0) * (1.0 + 0.1 * k as f64),
                 event_index: k,
+                at_lags: Default::default(),
             })
             .collect();
         v.push(BrakingVector {
             deceleration_sf: Vec3::new(-1.0, 1.0, 0.0),
             event_index: 6,
+            at_lags: Default::default(),
         });
         let fwd = forward_axis(&v, true, 8.0).unwrap();
         assert_eq!(
