@@ -4,6 +4,7 @@
 
 use nalgebra::{Matrix2, Rotation3, Vector2};
 
+use super::acceleration::FittedAxis;
 use super::bias::sensor_axes_known;
 use super::blocks::{jackknife_variance, MIN_BLOCKS};
 use super::bound::{
@@ -86,7 +87,13 @@ struct Forward {
 pub(crate) fn resolve(ev: &mut Evidence, ctx: &Context) -> Resolved {
     let s = ctx.settings;
     update_consensus(ev, s);
-    if let Some(angle_deg) = fit_conflict_deg(ev, s) {
+    // The fit over every speed change (robust method), once per resolve: its jackknife is the
+    // costliest step here.
+    let fit = match s.method {
+        Method::Robust => ev.acceleration.axis(),
+        Method::Paper => None,
+    };
+    if let Some(angle_deg) = fit_conflict_deg(ev, fit.as_ref()) {
         return Resolved::Conflict { angle_deg };
     }
     let mut sol = Solution::default();
@@ -97,7 +104,7 @@ pub(crate) fn resolve(ev: &mut Evidence, ctx: &Context) -> Resolved {
         }
     }
     if ev.accepted_brakings >= s.orientation_min_braking_events as usize {
-        if let Some(fwd) = forward(ev, s) {
+        if let Some(fwd) = forward(ev, s, fit) {
             orientation(ev, ctx, &fwd, &mut sol);
         }
     }
@@ -138,14 +145,10 @@ fn update_consensus(ev: &mut Evidence, s: &Settings) {
 }
 
 /// The angle between the fit's and the brakings' forward axes when it is beyond
-/// [`FIT_CONFLICT_DEG`] (robust method).
-fn fit_conflict_deg(ev: &Evidence, s: &Settings) -> Option<f64> {
-    if s.method != Method::Robust {
-        return None;
-    }
+/// [`FIT_CONFLICT_DEG`].
+fn fit_conflict_deg(ev: &Evidence, fit: Option<&FittedAxis>) -> Option<f64> {
     let consensus = ev.forward.as_ref()?;
-    let fit = ev.acceleration.axis()?;
-    let angle = fit.x_sf.angle(&consensus.x_sf).to_degrees();
+    let angle = fit?.x_sf.angle(&consensus.x_sf).to_degrees();
     (angle > FIT_CONFLICT_DEG).then_some(angle)
 }
 
@@ -177,7 +180,7 @@ fn braking_rigidity(ev: &Evidence, s: &Settings) -> Option<Rigidity> {
 
 /// The forward axis from the brakings, combined (robust method) with the constant-speed
 /// regression's axis when the two agree, inverse-covariance weighted.
-fn forward(ev: &Evidence, s: &Settings) -> Option<Forward> {
+fn forward(ev: &Evidence, s: &Settings, fit: Option<FittedAxis>) -> Option<Forward> {
     let f = ev.forward.as_ref()?;
     let (covariance, brakings) = forward_covariance(&ev.brakings, &f.outlier, &f.x_sf);
     let mut out = Forward {
@@ -190,7 +193,7 @@ fn forward(ev: &Evidence, s: &Settings) -> Option<Forward> {
     }
     // The fit over every speed change holds the brakings too, and far more: it replaces the
     // braking consensus once it agrees with it (the consensus still guards rigidity).
-    if let Some(fit) = ev.acceleration.axis() {
+    if let Some(fit) = fit {
         if fit.x_sf.angle(&out.x).to_degrees() <= FIT_AGREEMENT_DEG {
             out.x = fit.x_sf;
             out.covariance = fit.covariance;
