@@ -123,6 +123,20 @@ fn quoted_comma(bytes: &[u8]) -> Option<usize> {
     None
 }
 
+/// Puts a cell's value where its column says.
+#[inline]
+fn store(sample: &mut Sample, slot: Slot, value: f64) {
+    match slot {
+        Slot::Time => sample.time_s = value,
+        Slot::Accelerometer(i) => sample.accelerometer_mps2[i] = value,
+        Slot::Gyroscope(i) => sample.gyroscope_dps[i] = value,
+        Slot::Speed => sample.speed_mps = Some(value),
+        Slot::Cadence => sample.cadence_rpm = Some(value),
+        Slot::Pressure => sample.pressure_pa = Some(value),
+        Slot::Ignored => {}
+    }
+}
+
 /// What one line of a canonical CSV holds, before the checks that need the lines before it.
 #[derive(Debug, Clone, PartialEq)]
 pub(crate) enum LineOutcome {
@@ -192,6 +206,51 @@ impl CanonicalLayout {
         if is_skippable(line) {
             return LineOutcome::Skip;
         }
+        match self.parse_plain(line) {
+            Some(sample) => LineOutcome::Row(sample),
+            None => self.parse_cells(line),
+        }
+    }
+
+    /// The usual row in one pass, numbers parsed where they start (no search for the commas
+    /// first): every cell a number ending at a comma or the line's end, an empty optional cell,
+    /// or an ignored cell without quotes. `None` for anything else (spaces, quotes, a bad or empty
+    /// required cell, too few cells), which [`CanonicalLayout::parse_cells`] then reads: the
+    /// outcome is the same either way (a property test checks it). Hand-written because it
+    /// measured faster than splitting first: the cells are short, so a `memchr` call per cell
+    /// cost more than the number it found (1-hour ride: see docs/batch.md).
+    #[inline]
+    fn parse_plain(&self, line: &[u8]) -> Option<Sample> {
+        let mut sample = Sample::default();
+        let mut rest = line;
+        for (index, &slot) in self.slots.iter().enumerate() {
+            let end = match slot {
+                Slot::Ignored => rest
+                    .iter()
+                    .position(|&b| b == b',' || b == b'"')
+                    .unwrap_or(rest.len()),
+                Slot::Speed | Slot::Cadence | Slot::Pressure
+                    if rest.first().is_none_or(|&b| b == b',') =>
+                {
+                    0
+                }
+                _ => {
+                    let (value, length) = fast_float2::parse_partial::<f64, _>(rest).ok()?;
+                    store(&mut sample, slot, value);
+                    length
+                }
+            };
+            match rest.get(end) {
+                None => return (index + 1 >= self.required_width).then_some(sample),
+                Some(b',') => rest = &rest[end + 1..],
+                Some(_) => return None,
+            }
+        }
+        Some(sample)
+    }
+
+    /// Any row, cell by cell: the cells split first (quotes respected), then each one parsed.
+    fn parse_cells(&self, line: &[u8]) -> LineOutcome {
         let mut sample = Sample::default();
         let mut cells = 0usize;
         for (index, cell) in split_row(line).enumerate() {
@@ -212,15 +271,7 @@ impl CanonicalLayout {
                     text: String::from_utf8_lossy(cell).into_owned(),
                 };
             };
-            match slot {
-                Slot::Time => sample.time_s = value,
-                Slot::Accelerometer(i) => sample.accelerometer_mps2[i] = value,
-                Slot::Gyroscope(i) => sample.gyroscope_dps[i] = value,
-                Slot::Speed => sample.speed_mps = Some(value),
-                Slot::Cadence => sample.cadence_rpm = Some(value),
-                Slot::Pressure => sample.pressure_pa = Some(value),
-                Slot::Ignored => {}
-            }
+            store(&mut sample, slot, value);
         }
         if cells < self.required_width {
             return LineOutcome::Short { cells };
@@ -385,6 +436,107 @@ mod tests {
                 (Some(a), Some(b)) if a.is_nan() => assert!(b.is_nan(), "{text:?}"),
                 (a, b) => assert_eq!(a.map(f64::to_bits), b.map(f64::to_bits), "{text:?}"),
             }
+        }
+    }
+
+    /// Cells the one-pass reading must either read as the general one does or leave to it; the
+    /// first `NUMBERS` are numbers, so most rows drawn are numbers with one odd cell or none.
+    const CELLS: [&str; 23] = [
+        "0",
+        "-0",
+        "1.5",
+        "-8.968679418945312",
+        "99856.64203235062",
+        "1e5",
+        "nan",
+        "inf",
+        "infinity",
+        "",
+        "1e",
+        "+",
+        "-",
+        " 3",
+        "3 ",
+        "\"4\"",
+        "\"a,b\"",
+        "x",
+        "5x",
+        "#",
+        "\r",
+        "1.2.3",
+        "\"",
+    ];
+    const NUMBERS: usize = 9;
+
+    fn layout(header: &str) -> super::CanonicalLayout {
+        super::CanonicalLayout::from_header(header.as_bytes(), "t.csv", 1).expect("header")
+    }
+
+    #[test]
+    fn a_plain_row_takes_the_one_pass_reading() {
+        let layout = layout(
+            "time_s,acc_x_mps2,acc_y_mps2,acc_z_mps2,gyro_x_dps,gyro_y_dps,gyro_z_dps,speed_mps",
+        );
+        let sample = layout
+            .parse_plain(b"0.01,1,-2.5,9.81,0,0,1e-3,")
+            .expect("plain");
+        assert_eq!(sample.accelerometer_mps2, [1.0, -2.5, 9.81]);
+        assert_eq!(sample.speed_mps, None);
+        assert!(layout.parse_plain(b"0.01,1,\"2\",9.81,0,0,0").is_none());
+    }
+
+    const HEADERS: [&str; 2] = [
+        "time_s,acc_x_mps2,acc_y_mps2,acc_z_mps2,gyro_x_dps,gyro_y_dps,gyro_z_dps,speed_mps,pressure_pa",
+        "note,time_s,acc_x_mps2,acc_y_mps2,acc_z_mps2,speed_mps,gyro_x_dps,gyro_y_dps,gyro_z_dps,cadence_rpm",
+    ];
+
+    /// The one-pass reading of `line`, when it takes it, is the general reading's.
+    fn agrees(layout: &super::CanonicalLayout, line: &str) -> Result<(), String> {
+        let Some(sample) = layout.parse_plain(line.as_bytes()) else {
+            return Ok(());
+        };
+        let general = format!("{:?}", layout.parse_cells(line.as_bytes()));
+        let plain = format!("{:?}", super::LineOutcome::Row(sample));
+        if general == plain {
+            Ok(())
+        } else {
+            Err(format!("{line:?}: general {general}, one pass {plain}"))
+        }
+    }
+
+    #[test]
+    fn each_cell_in_each_column_is_read_alike_both_ways() {
+        for header in HEADERS {
+            let layout = layout(header);
+            for width in 1..=12 {
+                for column in 0..width {
+                    for cell in CELLS {
+                        let mut cells = vec!["1.5"; width];
+                        cells[column] = cell;
+                        agrees(&layout, &cells.join(",")).unwrap();
+                    }
+                }
+            }
+        }
+    }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig {
+            cases: 4096,
+            failure_persistence: None,
+            ..proptest::prelude::ProptestConfig::default()
+        })]
+        #[test]
+        fn the_one_pass_reading_agrees_with_the_general_one(
+            picks in proptest::collection::vec(
+                proptest::prop_oneof![8 => 0..NUMBERS, 1 => 0..CELLS.len()],
+                0..14,
+            ),
+            extra in proptest::bool::ANY,
+        ) {
+            let layout = layout(HEADERS[usize::from(extra)]);
+            let line = picks.iter().map(|&i| CELLS[i]).collect::<Vec<_>>().join(",");
+            proptest::prop_assert!(agrees(&layout, &line).is_ok(), "{:?}", agrees(&layout, &line));
         }
     }
 }
