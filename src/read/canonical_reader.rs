@@ -161,30 +161,54 @@ impl<R: BufRead> CanonicalCsvReader<R> {
     }
 }
 
+impl<R: BufRead> CanonicalCsvReader<R> {
+    /// The next line parsed where it lies, when the input's buffer holds it whole (most lines):
+    /// no copy. `Ok(None)` leaves the line (cut by the buffer's end, or the last one) to
+    /// [`read_line_limited`].
+    #[inline]
+    fn line_in_buffer(&mut self) -> std::io::Result<Option<LineOutcome>> {
+        let buffer = match self.input.fill_buf() {
+            Ok(b) => b,
+            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => return Ok(None),
+            Err(e) => return Err(e),
+        };
+        let Some(end) = memchr::memchr(b'\n', buffer) else {
+            return Ok(None);
+        };
+        let outcome = self.rows.layout().parse_line(&buffer[..end]);
+        self.input.consume(end + 1);
+        Ok(Some(outcome))
+    }
+
+    /// Ends iteration on an I/O error: the item to yield.
+    fn fail(&mut self, e: std::io::Error) -> Option<Result<Sample>> {
+        self.done = true;
+        Some(Err(Error::Io {
+            path: self.source.clone(),
+            message: e.to_string(),
+        }))
+    }
+}
+
 impl<R: BufRead> Iterator for CanonicalCsvReader<R> {
     type Item = Result<Sample>;
 
     fn next(&mut self) -> Option<Result<Sample>> {
         while !self.done {
-            let read = match read_line_limited(&mut self.input, &mut self.line) {
-                Ok(r) => r,
-                Err(e) => {
-                    self.done = true;
-                    return Some(Err(Error::Io {
-                        path: self.source.clone(),
-                        message: e.to_string(),
-                    }));
-                }
+            let outcome = match self.line_in_buffer() {
+                Ok(Some(outcome)) => outcome,
+                Ok(None) => match read_line_limited(&mut self.input, &mut self.line) {
+                    Ok(LineRead::End) => {
+                        self.done = true;
+                        return None;
+                    }
+                    Ok(LineRead::TooLong(n)) => LineOutcome::TooLong(n),
+                    Ok(LineRead::Line) => self.rows.layout().parse_line(&self.line),
+                    Err(e) => return self.fail(e),
+                },
+                Err(e) => return self.fail(e),
             };
             self.line_number += 1;
-            let outcome = match read {
-                LineRead::End => {
-                    self.done = true;
-                    return None;
-                }
-                LineRead::TooLong(n) => LineOutcome::TooLong(n),
-                LineRead::Line => self.rows.layout().parse_line(&self.line),
-            };
             if let Some(sample) = self.rows.accept(outcome, self.line_number) {
                 return Some(Ok(sample));
             }
