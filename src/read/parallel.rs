@@ -105,24 +105,15 @@ fn take_in_order(
 }
 
 /// Reads until `bytes` holds at least `target` bytes or the input ends (`true` at the end).
+/// `read_to_end` reads into the spare capacity the recycled buffer already has, without zeroing
+/// it first (a `resize` did, which cost ~4 % of the 1-hour ride's CPU time in `perf`).
 fn fill<R: Read>(input: &mut R, bytes: &mut Vec<u8>, target: usize) -> std::io::Result<bool> {
-    while bytes.len() < target {
-        let start = bytes.len();
-        bytes.resize(target, 0);
-        match input.read(&mut bytes[start..]) {
-            Ok(0) => {
-                bytes.truncate(start);
-                return Ok(true);
-            }
-            Ok(n) => bytes.truncate(start + n),
-            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => bytes.truncate(start),
-            Err(e) => {
-                bytes.truncate(start);
-                return Err(e);
-            }
-        }
-    }
-    Ok(false)
+    let Some(wanted) = target.checked_sub(bytes.len()).filter(|&n| n > 0) else {
+        return Ok(false);
+    };
+    bytes.reserve(wanted);
+    let got = input.by_ref().take(wanted as u64).read_to_end(bytes)?;
+    Ok(got < wanted)
 }
 
 /// Reads past the end of an over-long line: its remaining length, and what follows its `\n`.
