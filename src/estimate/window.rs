@@ -50,18 +50,19 @@ pub(crate) fn window_stats(
     let mut n = 0usize;
     let mut acc = Vec3::zeros();
     let mut rate = Vec3::zeros();
-    let mut i = lo;
-    while let Some(r) = ring.get(i) {
+    // The two runs of the ring in order, summed in the same order as one loop over `get(i)`
+    // would (the same floating-point sums), without its per-sample wrap test.
+    let mut add = |r: &ImuRecord| {
         if r.time_s > end_s {
-            break;
+            return false;
         }
-        let a = vec3(r.accelerometer_mps2);
-        let w = vec3(r.gyroscope_dps) - gyro_bias_dps;
-        acc += a;
-        rate += w;
+        acc += vec3(r.accelerometer_mps2);
+        rate += vec3(r.gyroscope_dps) - gyro_bias_dps;
         n += 1;
-        i += 1;
-    }
+        true
+    };
+    let (older, newer) = ring.slices_from(lo);
+    let _ = older.iter().all(&mut add) && newer.iter().all(&mut add);
     if n < 3 {
         return None;
     }
