@@ -288,14 +288,16 @@ fn speed_decays_to_zero_when_the_sensor_goes_silent_and_reconnect_keeps_state() 
         .iter()
         .filter_map(|r| r.speed_mps.map(|s| (r.time_s, s)))
         .collect();
-    // t = 1, 2, 3: 2.13 m/s; t = 6 (3 s after the last revolution): 0; t = 10, 11: 2.13 again
-    // (t = 9 is 6 s after the last revolution: the average over the outage, 6 revolutions in 6 s).
+    // t = 1, 2, 3: 2.13 m/s; t = 6 (3 s after the last revolution): 0; t = 10, 11: 2.13 again.
+    // The 6 revolutions over the outage (3 s to 9 s, a span longer than the decay timeout) wait for
+    // the next notification to tell whether the wheel stood still in it; it did not (a start from
+    // rest would have begun before 3 s), so they are spread over the outage with their mean and,
+    // receive-timed, all land on the row of t = 10 with that notification's value.
     let expect = [
         (1.0, 2.13),
         (2.0, 2.13),
         (3.0, 2.13),
         (6.0, 0.0),
-        (9.0, 2.13),
         (10.0, 2.13),
         (11.0, 2.13),
     ];

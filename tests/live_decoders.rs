@@ -322,6 +322,37 @@ fn revolution_tracker_reports_each_event_kind() {
     );
 }
 
+#[test]
+fn a_span_with_the_wheel_at_rest_waits_for_the_next_one_and_starts_from_rest() {
+    let mut t = RevolutionTracker::new(32, 1024.0, 10.0, 3.0);
+    assert_eq!(t.update(0, 0, 0.0), RevolutionEvent::First);
+    assert!(t.take_pulses().is_empty());
+    // 2 revolutions ending at 8 s after standing since 0 s: not placed yet.
+    assert!(matches!(
+        t.update(2, 8 * 1024, 8.0),
+        RevolutionEvent::Rate { revolutions: 2, .. }
+    ));
+    assert!(t.take_pulses().is_empty());
+    // 3 more in the next second: all five under a start from rest, the first without a value.
+    assert!(matches!(
+        t.update(5, 9 * 1024, 9.0),
+        RevolutionEvent::Rate { revolutions: 3, .. }
+    ));
+    let got = t.take_pulses();
+    assert_eq!(got.len(), 4, "{got:?}");
+    assert!((got[0].time_s - 8.0).abs() < 1e-9 && (got[3].time_s - 9.0).abs() < 1e-9);
+    assert!(got
+        .windows(2)
+        .all(|w| w[1].revolutions_per_s > w[0].revolutions_per_s));
+    assert!(
+        got.iter().all(|p| p.time_s > 6.0),
+        "none in the standstill: {got:?}"
+    );
+    // Then the usual linear rate.
+    t.update(8, 10 * 1024, 10.0);
+    assert_eq!(t.take_pulses().len(), 3);
+}
+
 // ---------- CP Measurement ----------
 
 #[test]

@@ -52,7 +52,8 @@ export function replayRecords(vf, time, col) {
   const gyroScale = Math.fround(LSB_PER_DPS);
   const clamp = (/** @type {number} */ x) => Math.max(-32768, Math.min(32767, Math.round(x)));
   const imu = ["acc_x_mps2", "acc_y_mps2", "acc_z_mps2", "gyro_x_dps", "gyro_y_dps", "gyro_z_dps"];
-  const sensors = csc(time, col);
+  const circumference = circumferenceM(time, col.speed_mps);
+  const sensors = csc(time, col, circumference);
   let s = 0;
   for (let i = 0; i < n; i += SAMPLES_PER_FRAME) {
     const end = Math.min(n, i + SAMPLES_PER_FRAME);
@@ -70,38 +71,67 @@ export function replayRecords(vf, time, col) {
   while (s < sensors.length) records.push(sensors[s++]);
   return {
     records,
-    circumference_m: circumferenceM(time, col.speed_mps),
+    circumference_m: circumference,
     duration_s: time[n - 1] - t0,
   };
 }
 
 /**
- * CSC (wheel and crank) and pressure notifications once a second.
+ * The revolution times (s from `t0`) behind a pulse channel's values: one revolution per non-zero
+ * value, ending at its row. After rest (the file's start, a 0) a pulse sensor's first pulse only
+ * re-arms it and the file holds no value for it, but a CSC sensor counts that revolution too: it
+ * ended one revolution (at the first value's rate) before the first value.
+ * @param {Float64Array} time
+ * @param {Float64Array} values speed (m/s) or cadence (rpm), NaN = no value
+ * @param {number} unitsPerRevolution the wheel circumference (m), or 60 for cadence
+ */
+export function revolutionTimes(time, values, unitsPerRevolution) {
+  const out = [];
+  let moving = false;
+  for (let i = 0; i < time.length; i++) {
+    const v = values[i];
+    if (!Number.isFinite(v)) continue;
+    if (v > 0) {
+      const t = time[i] - time[0];
+      if (!moving) out.push(t - unitsPerRevolution / v);
+      out.push(t);
+    }
+    moving = v > 0;
+  }
+  return out.sort((a, b) => a - b);
+}
+
+/**
+ * CSC (wheel and crank) and pressure notifications once a second, carrying the file's pulses
+ * (see revolutionTimes).
  * @param {Float64Array} time
  * @param {Record<string, Float64Array>} col
+ * @param {number} circumference wheel circumference, m
  */
-function csc(time, col) {
+function csc(time, col, circumference) {
   const out = [];
   const t0 = time[0];
+  const wheel = revolutionTimes(time, col.speed_mps, circumference);
+  const crankTimes = revolutionTimes(time, col.cadence_rpm, 60);
   let revolutions = 0;
-  let wheelEvent = 0;
   let crank = 0;
-  let crankEvent = 0;
   let pressure = NaN;
   let next = 1;
-  const ticks = (/** @type {number} */ t) => Math.round(t * 1024) % 65536;
+  const ticks = (/** @type {number} */ t) => ((Math.round(t * 1024) % 65536) + 65536) % 65536;
   for (let i = 0; i < time.length; i++) {
     const t = time[i] - t0;
-    if (col.speed_mps[i] > 0) ((revolutions = (revolutions + 1) >>> 0), (wheelEvent = t));
-    if (col.cadence_rpm[i] > 0) ((crank = (crank + 1) % 65536), (crankEvent = t));
+    while (revolutions < wheel.length && wheel[revolutions] <= t) revolutions++;
+    while (crank < crankTimes.length && crankTimes[crank] <= t) crank++;
     if (Number.isFinite(col.pressure_pa[i])) pressure = col.pressure_pa[i];
     if (t < next) continue;
     next += 1;
+    const wheelEvent = revolutions > 0 ? wheel[revolutions - 1] : 0;
+    const crankEvent = crank > 0 ? crankTimes[crank - 1] : 0;
     const b = new DataView(new ArrayBuffer(11));
     b.setUint8(0, 0x03);
-    b.setUint32(1, revolutions, true);
+    b.setUint32(1, revolutions >>> 0, true);
     b.setUint16(5, ticks(wheelEvent), true);
-    b.setUint16(7, crank, true);
+    b.setUint16(7, crank % 65536, true);
     b.setUint16(9, ticks(crankEvent), true);
     out.push({ k: "ble", uuid: CSC_UUID, t_s: t + 0.0005, bytes: [...new Uint8Array(b.buffer)] });
     if (Number.isFinite(pressure)) {

@@ -21,7 +21,7 @@
 
 use super::bytes::ByteReader;
 use super::event_clock::EventClock;
-use super::pulse_times::{pulses, PrecedingSpan};
+use super::pulse_times::{pulses, pulses_from_rest, PrecedingSpan, Pulse, RestartSpan};
 use crate::{Error, Result};
 use serde::{Deserialize, Serialize};
 
@@ -162,6 +162,11 @@ pub struct RevolutionTracker {
     /// reset or resynchronisation between them): the slope for [`pulses`].
     latest_span: Option<PrecedingSpan>,
     preceding_span: Option<PrecedingSpan>,
+    /// A span longer than the decay timeout (the wheel was at rest in it), kept until the next
+    /// span tells how the wheel got going (see [`super::pulse_times::pulses_from_rest`]).
+    restart: Option<RestartSpan>,
+    /// The per-revolution values of the latest reading, taken by [`Self::take_pulses`].
+    pulses: Vec<Pulse>,
 }
 
 impl RevolutionTracker {
@@ -191,7 +196,16 @@ impl RevolutionTracker {
             last_event_receive_s: None,
             latest_span: None,
             preceding_span: None,
+            restart: None,
+            pulses: Vec::new(),
         }
+    }
+
+    /// The revolutions the latest reading placed on the receive clock (see
+    /// [`super::pulse_times`]): empty unless it gave a [`RevolutionEvent::Rate`], and empty for a
+    /// span in which the wheel was at rest, whose revolutions come with the next span's.
+    pub fn take_pulses(&mut self) -> Vec<Pulse> {
+        std::mem::take(&mut self.pulses)
     }
 
     /// The span before the latest rate's, when it ended where the latest one started (see
@@ -222,6 +236,7 @@ impl RevolutionTracker {
         event_time: u16,
         receive_time_s: f64,
     ) -> RevolutionEvent {
+        self.pulses.clear();
         let revolutions = revolutions & self.revolution_mask;
         let current = Reading {
             revolutions,
@@ -274,10 +289,7 @@ impl RevolutionTracker {
             return RevolutionEvent::Implausible { revolutions_per_s };
         }
         self.moving = true;
-        self.preceding_span = self.latest_span.replace(PrecedingSpan {
-            revolutions_per_s,
-            duration_s,
-        });
+        self.place_pulses(delta_revolutions, duration_s);
         RevolutionEvent::Rate {
             revolutions_per_s,
             revolutions: delta_revolutions,
@@ -307,6 +319,36 @@ impl RevolutionTracker {
     fn forget_spans(&mut self) {
         self.latest_span = None;
         self.preceding_span = None;
+        self.restart = None;
+    }
+
+    /// Places a rate's `revolutions` over `duration_s` ending at the last event: under the rate
+    /// changing linearly from the preceding span's; when the span is longer than the decay timeout
+    /// (the wheel stood still in it, e.g. the first span after a stop), not yet: the wheel's start
+    /// is placed with the next span's revolutions, under a constant acceleration from rest.
+    fn place_pulses(&mut self, revolutions: u32, duration_s: f64) {
+        let Some(end_s) = self.last_event_receive_s else {
+            return;
+        };
+        if duration_s > self.decay_timeout_s {
+            self.latest_span = None;
+            self.preceding_span = None;
+            self.restart = Some(RestartSpan {
+                revolutions,
+                start_s: end_s - duration_s,
+                end_s,
+            });
+            return;
+        }
+        let span = PrecedingSpan {
+            revolutions_per_s: f64::from(revolutions) / duration_s,
+            duration_s,
+        };
+        self.preceding_span = self.latest_span.replace(span);
+        self.pulses = match self.restart.take() {
+            Some(restart) => pulses_from_rest(restart, revolutions, end_s),
+            None => pulses(revolutions, duration_s, end_s, self.preceding_span),
+        };
     }
 }
 
@@ -385,8 +427,9 @@ pub struct SpeedCadenceUpdate {
     pub speed_mps: Option<f64>,
     /// Speeds (m/s) to put on the rows, each at its time on the receive clock: one per revolution
     /// at its end, as a ride file holds them (the intermediate revolutions placed under a rate
-    /// changing linearly from the previous span's mean; see [`super::pulse_times`]), and a decay to
-    /// 0 at the receive time.
+    /// changing linearly from the previous span's mean, or, for the span after one in which the
+    /// wheel stood still, both under a start from rest; see [`super::pulse_times`]), and a decay
+    /// to 0 at the receive time.
     /// `speed_mps` is the mean over this notification's revolutions.
     pub speed_pulses: Vec<TimedValue>,
     /// A new crank cadence, rpm (0 after the decay timeout).
@@ -453,9 +496,14 @@ impl SpeedCadence {
         let (cadence_rpm, crank_note) = channel(crank_event, 60.0);
         SpeedCadenceUpdate {
             speed_mps,
-            speed_pulses: channel_pulses(wheel_event, &self.wheel, circumference_m, receive_time_s),
+            speed_pulses: channel_pulses(
+                wheel_event,
+                &mut self.wheel,
+                circumference_m,
+                receive_time_s,
+            ),
             cadence_rpm,
-            cadence_pulses: channel_pulses(crank_event, &self.crank, 60.0, receive_time_s),
+            cadence_pulses: channel_pulses(crank_event, &mut self.crank, 60.0, receive_time_s),
             wheel_note,
             crank_note,
             wheel_data: wheel.is_some(),
@@ -473,31 +521,19 @@ impl SpeedCadence {
 /// time.
 fn channel_pulses(
     event: RevolutionEvent,
-    tracker: &RevolutionTracker,
+    tracker: &mut RevolutionTracker,
     scale: f64,
     receive_time_s: f64,
 ) -> Vec<TimedValue> {
     match event {
-        RevolutionEvent::Rate {
-            revolutions,
-            duration_s,
-            ..
-        } => tracker
-            .last_event_receive_s()
-            .map_or_else(Vec::new, |last_event_s| {
-                pulses(
-                    revolutions,
-                    duration_s,
-                    last_event_s,
-                    tracker.preceding_span(),
-                )
-                .into_iter()
-                .map(|p| TimedValue {
-                    time_s: p.time_s,
-                    value: p.revolutions_per_s * scale,
-                })
-                .collect()
-            }),
+        RevolutionEvent::Rate { .. } => tracker
+            .take_pulses()
+            .into_iter()
+            .map(|p| TimedValue {
+                time_s: p.time_s,
+                value: p.revolutions_per_s * scale,
+            })
+            .collect(),
         // The wheel stopped: 0 from `decay_timeout_s` after its last revolution, as a
         // one-pulse-per-revolution sensor's file holds it (never later than now).
         RevolutionEvent::Stopped => vec![TimedValue {

@@ -16,6 +16,14 @@
 //! resynchronisation) the rate is constant: evenly spaced revolutions with the span's mean. The
 //! slope is limited so that no revolution's rate falls below a tenth of the mean.
 //!
+//! A span longer than the decay timeout holds a rest: the first notification after a stop (or
+//! after connecting to a standing wheel) counts the revolutions since the last one before the stop,
+//! and spreading them over the whole span put slow revolutions (0.1–0.6 m/s) into the standstill
+//! and paired the first real value after it with one of them (a bogus acceleration of several
+//! m/s²). Such a span waits for the next one ([`RestartSpan`], [`pulses_from_rest`]): both spans'
+//! revolutions are placed under a constant acceleration from rest through both last event times,
+//! and the first revolution after rest gets no value, as in a pulse sensor's file.
+//!
 //! Measured (docs/live.md, "Event times on the sample clock"; seeds 1–8 of the simulated 10-minute
 //! `commute_hills` ride, clean link, speeds put on the file's rows by a scratch harness): evenly
 //! spaced revolutions with the span's mean — which the estimator sees as *one* update per
@@ -101,6 +109,73 @@ pub fn pulses(
         .collect()
 }
 
+/// A span in which the wheel was at rest for a while (longer than the decay timeout): its
+/// revolutions came after the wheel got going again, at times the span does not tell.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RestartSpan {
+    /// Revolutions counted in it (≥ 1).
+    pub revolutions: u32,
+    /// Its start: the last revolution before the rest, s.
+    pub start_s: f64,
+    /// Its end: its last revolution, s.
+    pub end_s: f64,
+}
+
+/// Where the first revolution after rest ends, in revolutions from the wheel's start: the sensor's
+/// magnet passes at a random phase, on average half a revolution in. Revolution `k` (from 1) of a
+/// restart ends at `k − 1 + FIRST_PULSE_REVOLUTIONS` revolutions.
+const FIRST_PULSE_REVOLUTIONS: f64 = 0.5;
+
+/// The revolutions of a [`RestartSpan`] and of the span after it (`revolutions` ending at
+/// `end_s`) under a constant acceleration from rest, `R(t) = a/2·(t − t₀)²`, with revolution `k`
+/// ending at `R = k − 1 + FIRST_PULSE_REVOLUTIONS` and the last revolutions of both spans at their
+/// event times (so the counts and both last event times are kept and `a`, `t₀` follow). The first
+/// revolution after rest carries no value: a pulse sensor's file holds none for it (its first
+/// pulse only re-arms the sensor), and the time it took is not known. When the start would lie
+/// before the restart span began (the wheel never stopped: the sensor was out of reach while it
+/// turned), the restart's revolutions are spread evenly over it, each with its mean, and the next
+/// span's follow [`pulses`].
+pub fn pulses_from_rest(restart: RestartSpan, revolutions: u32, end_s: f64) -> Vec<Pulse> {
+    let d = end_s - restart.end_s;
+    if restart.revolutions == 0 || revolutions == 0 || !(d.is_finite() && d > 0.0) {
+        return Vec::new();
+    }
+    let at = |k: u32| f64::from(k) - 1.0 + FIRST_PULSE_REVOLUTIONS;
+    let total = restart.revolutions + revolutions;
+    let n = at(restart.revolutions);
+    // t_k = t₀ + x·√(R_k / R_n) with x = t_b − t₀; t_total = end_s gives x.
+    let x = d / ((at(total) / n).sqrt() - 1.0);
+    let start_s = restart.end_s - x;
+    if !(x.is_finite() && x > 0.0 && start_s >= restart.start_s) {
+        let duration_s = restart.end_s - restart.start_s;
+        let mut out = pulses(restart.revolutions, duration_s, restart.end_s, None);
+        let preceding = PrecedingSpan {
+            revolutions_per_s: f64::from(restart.revolutions) / duration_s,
+            duration_s,
+        };
+        out.extend(pulses(revolutions, d, end_s, Some(preceding)));
+        return out;
+    }
+    let mut previous_s = start_s;
+    (1..=total)
+        .filter_map(|k| {
+            let time_s = if k == restart.revolutions {
+                restart.end_s
+            } else if k == total {
+                end_s
+            } else {
+                start_s + x * (at(k) / n).sqrt()
+            };
+            let revolutions_per_s = 1.0 / (time_s - previous_s).max(1e-9);
+            previous_s = time_s;
+            (k > 1).then_some(Pulse {
+                time_s,
+                revolutions_per_s,
+            })
+        })
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -176,5 +251,44 @@ mod tests {
         assert!(pulses(0, 1.0, 3.0, None).is_empty());
         assert!(pulses(2, 0.0, 3.0, None).is_empty());
         assert!(pulses(2, f64::NAN, 3.0, None).is_empty());
+    }
+
+    #[test]
+    fn a_start_from_rest_follows_a_constant_acceleration_through_both_last_events() {
+        // The wheel starts at t₀ = 10 s with R(t) = (t − 10)²: revolution k ends at R = k − 0.5.
+        let end = |k: u32| 10.0 + (f64::from(k) - 0.5).sqrt();
+        let restart = RestartSpan {
+            revolutions: 2,
+            start_s: 4.0,
+            end_s: end(2),
+        };
+        let got = pulses_from_rest(restart, 3, end(5));
+        // The first revolution after rest has no value; the others end where the model says.
+        assert_eq!(got.len(), 4, "{got:?}");
+        for (p, k) in got.iter().zip(2..) {
+            assert!((p.time_s - end(k)).abs() < 1e-9, "{got:?}");
+            let rate = 1.0 / (end(k) - end(k - 1));
+            assert!((p.revolutions_per_s - rate).abs() < 1e-6, "{got:?}");
+        }
+        assert_eq!(got[0].time_s, restart.end_s);
+        assert_eq!(got[3].time_s, end(5));
+    }
+
+    #[test]
+    fn a_start_before_the_restart_span_falls_back_to_spread_revolutions() {
+        // 10 revolutions in 3.5 s, then 1 in 1 s: the model's start would lie before 0.5 s.
+        let restart = RestartSpan {
+            revolutions: 10,
+            start_s: 0.5,
+            end_s: 4.0,
+        };
+        let got = pulses_from_rest(restart, 1, 5.0);
+        assert_eq!(got.len(), 11, "{got:?}");
+        assert!(got.iter().all(|p| p.time_s > 0.5 && p.time_s <= 5.0));
+        assert!((got[0].revolutions_per_s - 10.0 / 3.5).abs() < 1e-9);
+        assert_eq!(got[9].time_s, 4.0);
+        assert_eq!(got[10].time_s, 5.0);
+        assert!(pulses_from_rest(restart, 0, 5.0).is_empty());
+        assert!(pulses_from_rest(restart, 2, 4.0).is_empty());
     }
 }

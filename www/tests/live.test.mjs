@@ -317,6 +317,7 @@ test("a simulated 10-minute ride (veloframe::sim) streamed live gives the file's
     lsbPerG: 4096,
     lsbPerDps: 16.4,
     pulses: ride.pulses,
+    circumferenceM: truth.wheel_circumference_m,
   });
   const page = await newPage(shared.env.browser, {
     init: [

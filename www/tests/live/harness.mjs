@@ -147,6 +147,30 @@ export function syntheticRide({
 }
 
 /**
+ * The revolution times behind a pulse channel's values (as www/replay.js's revolutionTimes; this
+ * copy keeps the harness free of page modules): one revolution per non-zero value, ending at its
+ * row; after rest (the start, a 0) one more, one revolution (at the first value's rate) before the
+ * first value, which a pulse sensor's file holds no value for but a CSC sensor counts.
+ * @param {number[]} times
+ * @param {number[]} values NaN = no value
+ * @param {number} unitsPerRevolution wheel circumference (m) or 60 (cadence, rpm)
+ */
+export function revolutionTimes(times, values, unitsPerRevolution) {
+  const out = [];
+  let moving = false;
+  for (let i = 0; i < times.length; i++) {
+    const v = values[i];
+    if (!Number.isFinite(v)) continue;
+    if (v > 0) {
+      if (!moving) out.push(times[i] - unitsPerRevolution / v);
+      out.push(times[i]);
+    }
+    moving = v > 0;
+  }
+  return out.sort((a, b) => a - b);
+}
+
+/**
  * A ride from canonical ride CSV text (`pulses`: the speed and cadence cells as they are, NaN
  * where empty) (e.g. a simulated ride from the dashboard binding's
  * `Session.simulate(...).rideCsv()`): the sparse speed, cadence and pressure columns are held
@@ -238,18 +262,16 @@ export function notificationStream(
   let crankPhase = 0;
   let lastCrankEvent = 0;
   const dt = ride.times_s[1] - ride.times_s[0];
+  const wheelTimes = pulses ? revolutionTimes(ride.times_s, pulses.speed_mps, circumferenceM) : [];
+  const crankTimes = pulses ? revolutionTimes(ride.times_s, pulses.cadence_rpm, 60) : [];
   for (let i = 0; i < ride.times_s.length; i++) {
     const t = ride.times_s[i];
     if (pulses) {
-      // The ride file's own pulses: one speed (cadence) value per revolution, at its end.
-      if (pulses.speed_mps[i] > 0) {
-        revs++;
-        lastWheelEvent = t;
-      }
-      if (pulses.cadence_rpm[i] > 0) {
-        crankRevs++;
-        lastCrankEvent = t;
-      }
+      // The ride file's own pulses: one speed (cadence) value per revolution, at its end, and the
+      // revolution a CSC sensor counts before the first value after rest (see revolutionTimes).
+      while (revs < wheelTimes.length && wheelTimes[revs] <= t) lastWheelEvent = wheelTimes[revs++];
+      while (crankRevs < crankTimes.length && crankTimes[crankRevs] <= t)
+        lastCrankEvent = crankTimes[crankRevs++];
     } else {
       dist += ride.speed_mps[i] * dt;
       while (dist >= (revs + 1) * circumferenceM) {
@@ -267,9 +289,9 @@ export function notificationStream(
       const dv = new DataView(b.buffer);
       dv.setUint8(0, 0x03);
       dv.setUint32(1, revs, true);
-      dv.setUint16(5, Math.round(lastWheelEvent * 1024) % 65536, true);
+      dv.setUint16(5, ((Math.round(lastWheelEvent * 1024) % 65536) + 65536) % 65536, true);
       dv.setUint16(7, crankRevs % 65536, true);
-      dv.setUint16(9, Math.round(lastCrankEvent * 1024) % 65536, true);
+      dv.setUint16(9, ((Math.round(lastCrankEvent * 1024) % 65536) + 65536) % 65536, true);
       csc.push({
         uuid: "00002a5b-0000-1000-8000-00805f9b34fb",
         bytes: [...b],
