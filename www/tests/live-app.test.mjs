@@ -21,10 +21,9 @@ import {
 import { installMockBluetooth } from "./live/mock-bluetooth.mjs";
 
 const shared = sharedBrowserAndWasm();
-// Replay of a ride file against the same file through the dashboard binding (goal 0.3°;
-// measured 0.52° and the file's 8 brakings, docs/live-page.md): what it reaches, so a regression
-// fails.
-const REPLAY_VS_FILE_DEG = 0.56;
+// Replay of a ride file against the same file through the dashboard binding: issue 11's goal,
+// 0.3° and ±1 braking (measured 0.27° and the file's 8 brakings, docs/live-page.md).
+const REPLAY_VS_FILE_DEG = 0.3;
 const REPLAY_VS_FILE_BRAKINGS = 1;
 
 function simulated(seed, durationS) {

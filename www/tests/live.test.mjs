@@ -25,9 +25,9 @@ const IMU_FORMAT = "7e1a0003-3c5d-4f6b-9a2e-5b8c0d4f6a71";
 const CSC_SERVICE = "00001816-0000-1000-8000-00805f9b34fb";
 // Mounting error allowed against the ride's truth once the estimator is in the build, degrees.
 const MOUNTING_TOLERANCE_DEG = 5;
-// The simulated 10-minute ride, live against its file: the bounds reached today (goal 0.3°, ±1;
-// measured 0.53° and the file's 8 brakings, docs/live-page.md).
-const LIVE_VS_FILE_DEG = 0.57;
+// The simulated 10-minute ride, live against its file: issue 11's goal, 0.3° and ±1 braking
+// (measured 0.28° and the file's 8 brakings, docs/live-page.md).
+const LIVE_VS_FILE_DEG = 0.3;
 const LIVE_VS_FILE_BRAKINGS = 1;
 
 const shared = sharedBrowserAndWasm();
@@ -361,7 +361,7 @@ test("a simulated 10-minute ride (veloframe::sim) streamed live gives the file's
   t.diagnostic(
     `simulated commute_hills seed 7, 600 s: live ${apart.toFixed(2)}° from the file's result (live ${error.toFixed(2)}° from truth, ${e.status}, ${e.events.braking_accepted} brakings; file ${geodesicDeg(file.rotation_sf_to_bf, truth.rotation_sf_to_bf).toFixed(2)}°, ${file.status}, ${file.events.braking_accepted} brakings), replay ${wallS.toFixed(1)} s wall time`,
   );
-  // Issue 11 asks 0.3° and ±1 braking; this is the bound measured today (docs/live.md).
+  // Issue 11 asks 0.3° and ±1 braking (docs/live.md).
   assert.ok(apart < LIVE_VS_FILE_DEG, `live is ${apart.toFixed(2)}° from the file's result`);
   assert.ok(
     Math.abs(e.events.braking_accepted - file.events.braking_accepted) <= LIVE_VS_FILE_BRAKINGS,
