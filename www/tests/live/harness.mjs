@@ -3,6 +3,7 @@
 // frames built with the Rust encoder, and a synthetic ride with a known mounting.
 import { before, after } from "node:test";
 import { launch, wasm } from "../harness.mjs";
+import { revolutionTimes as replayRevolutionTimes } from "../../replay.js";
 
 export { WWW, ROOT, ARTIFACTS, CHROMIUM, ARGS, launch, wasm, geodesicDeg } from "../harness.mjs";
 
@@ -147,27 +148,14 @@ export function syntheticRide({
 }
 
 /**
- * The revolution times behind a pulse channel's values (as www/replay.js's revolutionTimes; this
- * copy keeps the harness free of page modules): one revolution per non-zero value, ending at its
- * row; after rest (the start, a 0) one more, one revolution (at the first value's rate) before the
- * first value, which a pulse sensor's file holds no value for but a CSC sensor counts.
+ * The revolution times behind a pulse channel's values, on the ride's own clock: the page's
+ * replay's (www/replay.js) `revolutionTimes`, which counts from the first row.
  * @param {number[]} times
  * @param {number[]} values NaN = no value
  * @param {number} unitsPerRevolution wheel circumference (m) or 60 (cadence, rpm)
  */
 export function revolutionTimes(times, values, unitsPerRevolution) {
-  const out = [];
-  let moving = false;
-  for (let i = 0; i < times.length; i++) {
-    const v = values[i];
-    if (!Number.isFinite(v)) continue;
-    if (v > 0) {
-      if (!moving) out.push(times[i] - unitsPerRevolution / v);
-      out.push(times[i]);
-    }
-    moving = v > 0;
-  }
-  return out.sort((a, b) => a - b);
+  return replayRevolutionTimes(times, values, unitsPerRevolution).map((t) => t + times[0]);
 }
 
 /**
