@@ -2,6 +2,7 @@
 //! (the header, the column layout, cell splitting and number parsing) and the statistics the unit
 //! inference uses.
 
+use super::canonical::parse_f64;
 use super::units::{AccelerationKind, ColumnMeaning, SpeedSource, Unit};
 
 /// Which program a table looks like it came from.
@@ -92,10 +93,12 @@ pub(crate) fn parse_number(cell: &str, decimal_comma: bool) -> Option<f64> {
     let unquoted = t.strip_prefix('"').and_then(|s| s.strip_suffix('"'));
     let decimal_comma = decimal_comma || unquoted.is_some();
     let t = unquoted.unwrap_or(t).trim();
+    // The canonical reader's parser (`fast-float2`, correctly rounded like std): one float parser
+    // in the wasm instead of two (std's is ~3 kB gzipped more).
     if decimal_comma && t.contains(',') {
-        t.replace(',', ".").parse().ok()
+        parse_f64(t.replace(',', ".").as_bytes())
     } else {
-        t.parse().ok()
+        parse_f64(t.as_bytes())
     }
 }
 
