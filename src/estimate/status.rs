@@ -121,51 +121,38 @@ impl Reason {
 }
 
 /// Why an event was not used: the keys of `EventCounts::rejections`, serialised as the words
-/// they always were (the JSON's contract). The variants are in the byte order of those words, so
-/// the map's key order in the JSON is the order it had with string keys (a test checks it).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
+/// they always were (the JSON's contract), which [`Rejection::name`] holds (their one place). The
+/// variants are in the byte order of those words, so the map's key order in the JSON is the order
+/// it had with string keys (a test checks it).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
 pub enum Rejection {
     /// A braking accepted before a remount (its vector belongs to the old mounting).
-    #[serde(rename = "before the sensor was remounted")]
     BeforeRemount,
     /// The braking did not fit in the sample ring.
-    #[serde(rename = "braking longer than the sample buffer")]
     BrakingLongerThanBuffer,
     /// The braking's vector is too far from the consensus of the others (robust method).
-    #[serde(rename = "braking outlier against consensus")]
     BrakingOutlier,
     /// No deceleration vector could be taken.
-    #[serde(rename = "braking without a vector")]
     BrakingWithoutVector,
     /// A sway window whose cadence varied too much.
-    #[serde(rename = "cadence not steady")]
     CadenceNotSteady,
     /// The constant-speed event did not fit in the sample ring.
-    #[serde(rename = "constant-speed event longer than the sample buffer")]
     ConstantSpeedLongerThanBuffer,
     /// The accelerometer's deceleration and the wheel speed's disagree.
-    #[serde(rename = "deceleration disagrees with wheel speed")]
     DecelerationDisagrees,
     /// The barometer's grade is beyond `max_road_grade`.
-    #[serde(rename = "implausible road grade")]
     ImplausibleGrade,
     /// A constant-speed event without a barometer (the slope is unknown).
-    #[serde(rename = "no barometer: slope unknown")]
     NoBarometer,
     /// No speed samples covered the steady window before the braking.
-    #[serde(rename = "no steady speed before braking")]
     NoSteadySpeed,
     /// The gyroscope saw the attitude change during the braking.
-    #[serde(rename = "orientation changed during braking")]
     OrientationChanged,
     /// The speed varied too much in the steady window before the braking.
-    #[serde(rename = "speed not steady before braking")]
     SpeedNotSteady,
     /// A constant-speed event or a sway window in a turn.
-    #[serde(rename = "turning")]
     Turning,
     /// A braking in a turn.
-    #[serde(rename = "turning during braking")]
     TurningDuringBraking,
 }
 
@@ -208,6 +195,22 @@ impl Rejection {
             Rejection::Turning => "turning",
             Rejection::TurningDuringBraking => "turning during braking",
         }
+    }
+}
+
+impl Serialize for Rejection {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        serializer.serialize_str(self.name())
+    }
+}
+
+impl<'de> Deserialize<'de> for Rejection {
+    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        let word = String::deserialize(deserializer)?;
+        Rejection::ALL
+            .into_iter()
+            .find(|r| r.name() == word)
+            .ok_or_else(|| serde::de::Error::custom(format!("unknown rejection {word:?}")))
     }
 }
 
