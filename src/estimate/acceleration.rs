@@ -177,7 +177,7 @@ impl Sub for Sums {
 /// χ² 95 % quantile for one degree of freedom.
 const CHI2_1_95: f64 = 3.841;
 
-/// The fit of `m` on `(1, u, h)` over every span at one speedometer lag, kept per block of
+/// The fit of `m` on `(1, u, h, u²)` over every span at one speedometer lag, kept per block of
 /// minute for the jackknife.
 #[derive(Debug, Clone, Default)]
 struct LagFit {
@@ -196,7 +196,7 @@ pub(crate) struct FittedAxis {
 }
 
 impl LagFit {
-    /// Adds one span's regressors `p = (1, u, h)` and mean specific force `m` (sensor frame).
+    /// Adds one span's regressors `p = (1, u, h, u²)` and mean specific force `m` (sensor frame).
     fn add(&mut self, span: &Span, p: &Regressors, m: &Vec3) {
         let mut one = Sums::default();
         one.push(p, m);
@@ -224,8 +224,8 @@ impl LagFit {
         let (x, independent) =
             axis_and_covariance(beta.row(1).transpose(), &residual, inverse[(1, 1)])?;
         let (covariance, blocks) = match self.jackknife(&x) {
-            // The larger of the two along every direction: the residuals' covariance is the
-            // floor that a lucky jackknife must not undercut.
+            // The larger of the two (by total variance): the residuals' covariance is the floor
+            // that a lucky jackknife must not undercut.
             Some(jack) => (larger(&jack, &independent), self.blocks.len()),
             None => (independent, self.blocks.len().max(2)),
         };
@@ -337,11 +337,11 @@ impl AccelerationFit {
         true
     }
 
-    /// The index of the best lag, once there are enough spans (else lag 0). A lag other than 0
-    /// must explain the accelerometer clearly better: its likelihood ratio against lag 0,
-    /// `n·ln(RSS₀ / RSS)`, above [`LAG_EVIDENCE`] — noise alone (a rough road) must not move the
-    /// windows of a wheel sensor's brakings.
-    fn best(&self) -> usize {
+    /// The index in [`LAGS_S`] of the speedometer's lag, once there are enough spans (else 0). A
+    /// lag other than 0 must explain the accelerometer clearly better: its likelihood ratio
+    /// against lag 0, `n·ln(RSS₀ / RSS)`, above [`LAG_EVIDENCE`] — noise alone (a rough road) must
+    /// not move the windows of a wheel sensor's brakings.
+    pub(crate) fn lag_index(&self) -> usize {
         let n = self.spans as f64;
         if n < MIN_SPANS {
             return 0;
@@ -365,14 +365,9 @@ impl AccelerationFit {
         }
     }
 
-    /// The index in [`LAGS_S`] of the speedometer's lag (0 until the fit has enough spans).
-    pub(crate) fn lag_index(&self) -> usize {
-        self.best()
-    }
-
     /// The speedometer's lag behind the accelerometer, s (0 until the fit has enough spans).
     pub(crate) fn lag_s(&self) -> f64 {
-        LAGS_S[self.best()]
+        LAGS_S[self.lag_index()]
     }
 
     /// The speedometer's lag, once the fit has enough spans to tell.
@@ -382,7 +377,7 @@ impl AccelerationFit {
 
     /// The forward axis at the speedometer's lag.
     pub(crate) fn axis(&self) -> Option<FittedAxis> {
-        self.fits[self.best()].axis()
+        self.fits[self.lag_index()].axis()
     }
 }
 

@@ -178,8 +178,9 @@ fn braking_rigidity(ev: &Evidence, s: &Settings) -> Option<Rigidity> {
     )
 }
 
-/// The forward axis from the brakings, combined (robust method) with the constant-speed
-/// regression's axis when the two agree, inverse-covariance weighted.
+/// The forward axis from the brakings; with the robust method replaced by the fit over every
+/// speed change (`fit`) when the two agree, then combined with the constant-speed slopes' axis,
+/// inverse-covariance weighted.
 fn forward(ev: &Evidence, s: &Settings, fit: Option<FittedAxis>) -> Option<Forward> {
     let f = ev.forward.as_ref()?;
     let (covariance, brakings) = forward_covariance(&ev.brakings, &f.outlier, &f.x_sf);

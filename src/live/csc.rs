@@ -208,12 +208,6 @@ impl RevolutionTracker {
         std::mem::take(&mut self.pulses)
     }
 
-    /// The span before the latest rate's, when it ended where the latest one started (see
-    /// [`super::pulse_times`]).
-    pub fn preceding_span(&self) -> Option<PrecedingSpan> {
-        self.preceding_span
-    }
-
     /// The last reading's event time mapped onto the receive clock (see [`EventClock`]), s: where
     /// the revolution that ended the last reported rate happened on the rows' timeline.
     pub fn last_event_receive_s(&self) -> Option<f64> {

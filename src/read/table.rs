@@ -94,7 +94,8 @@ pub(crate) fn parse_number(cell: &str, decimal_comma: bool) -> Option<f64> {
     let decimal_comma = decimal_comma || unquoted.is_some();
     let t = unquoted.unwrap_or(t).trim();
     // The canonical reader's parser (`fast-float2`, correctly rounded like std): one float parser
-    // in the wasm instead of two (std's is ~3 kB gzipped more).
+    // in the wasm instead of two (std's, with its tables, was 14.5 kB of the estimator module
+    // gzipped; docs/package.md).
     if decimal_comma && t.contains(',') {
         parse_f64(t.replace(',', ".").as_bytes())
     } else {
