@@ -112,6 +112,12 @@ export function explainBluetoothError(e) {
 const sleep = (ms) => new Promise((ok) => setTimeout(ok, ms));
 /** A reconnect attempt (connect, discovery, reads, subscriptions) taking longer is abandoned. */
 const CONNECT_TIMEOUT_MS = 10_000;
+/**
+ * A reconnect that finds fewer of the chosen services than the connection before it is retried
+ * this many times (a peripheral or the browser may not have offered its GATT database again yet);
+ * after that, the services that are there are taken, with a warning.
+ */
+const RECONNECT_FULL_ATTEMPTS = 3;
 
 /**
  * One connected Bluetooth device. `onRecord(record)` receives every notification and read value;
@@ -177,8 +183,11 @@ export class BleLink {
     return ch;
   }
 
-  /** Connects, discovers the chosen services, and subscribes. Throws when none is there. */
-  async connect() {
+  /**
+   * Connects, discovers the chosen services, and subscribes. Throws when none is there, or when
+   * one of `expected` (source ids, those of the connection before a reconnect) is missing.
+   */
+  async connect({ expected = [] } = {}) {
     this.onState({ state: "connecting" });
     const server = await this.device.gatt.connect();
     this.subscribed = [];
@@ -231,6 +240,13 @@ export class BleLink {
       err.name = "MissingServiceError";
       throw err;
     }
+    const lost = expected.filter((id) => !this.services.includes(id));
+    if (lost.length) {
+      this.device.gatt.disconnect();
+      const err = new Error(`${this.name} no longer offers ${lost.join(", ")}.`);
+      err.name = "LostServiceError";
+      throw err;
+    }
     if (missing.length && this.sources.length)
       this.onLog(`${this.name} lacks: ${missing.join("; ")}.`, "warn");
     this.connections++;
@@ -275,6 +291,7 @@ export class BleLink {
     const since = performance.now();
     this.disconnects.push({ start_ms: since, end_ms: null });
     this.onState({ state: "disconnected" });
+    const before = this.services.slice();
     let wait = 1000;
     for (let attempt = 1; !this.closed; attempt++) {
       this.onState({ state: "reconnecting", detail: attempt });
@@ -288,7 +305,8 @@ export class BleLink {
           );
         });
         try {
-          await Promise.race([this.connect(), timeout]);
+          const expected = attempt <= RECONNECT_FULL_ATTEMPTS ? before : [];
+          await Promise.race([this.connect({ expected }), timeout]);
         } catch (e) {
           if (this.device.gatt.connected) this.device.gatt.disconnect();
           throw e;

@@ -224,12 +224,16 @@ test("chooser, connect, discovery, format read, subscribe and reconnect through 
       await page.waitForFunction(
         () =>
           window.veloframeLive.status?.sources.some(
-            (s) => s.source === "veloframe IMU format" && s.decoded === 2,
+            (s) => s.source === "veloframe IMU format" && s.decoded >= 2,
           ),
         null,
         { timeout: 5000 },
       );
       assert.equal(await page.evaluate(() => window.veloframeLive.links[0].connections), 2);
+      assert.deepEqual(await page.evaluate(() => window.veloframeLive.links[0].services), [
+        "imu",
+        "csc",
+      ]);
     }
     assert.deepEqual(page.problems, []);
   } catch (e) {
