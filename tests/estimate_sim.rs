@@ -106,3 +106,19 @@ fn remount_unseen_by_brakings_is_no_confident_answer() {
         assert!(err <= bound, "error {err}° beyond the bound {bound}°");
     }
 }
+
+/// A flat ride with short ramps (the `ramps` grade model, seed 1 of the accuracy benchmark): the
+/// grade changing within speed changes tilts the fit over every speed change, while the brakings,
+/// pitch-corrected each, point elsewhere; it said `calibrated`, 0.89° off with a 95 % bound of
+/// 0.71° and a bias 0.015 g off. The disagreement beyond the brakings' bound now widens the bound.
+#[test]
+fn a_fit_the_brakings_contradict_is_not_a_confident_answer() {
+    let scenario = Scenario::named("flat")
+        .and_then(|s| s.with_variant("ramps"))
+        .expect("scenario");
+    let ride = simulate(&scenario, 1, 900.0);
+    let est = estimate(&ride);
+    let err = orientation_error_deg(&est, &ride);
+    let bound = est.orientation_bound_95_deg.expect("a bound");
+    assert!(err <= bound, "error {err}° beyond the bound {bound}°");
+}

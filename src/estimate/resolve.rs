@@ -2,7 +2,7 @@
 //! bounds, the biases and the status. Pure functions of the evidence and the settings; the
 //! estimator calls [`resolve`] after every accepted event.
 
-use nalgebra::{Matrix2, Rotation3, Vector2};
+use nalgebra::{Matrix2, Matrix3, Rotation3, Vector2};
 
 use super::acceleration::FittedAxis;
 use super::bias::sensor_axes_known;
@@ -78,7 +78,7 @@ pub(crate) enum Resolved {
 /// The forward axis with its covariance (sensor frame, rad²).
 struct Forward {
     x: Vec3,
-    covariance: nalgebra::Matrix3<f64>,
+    covariance: Matrix3<f64>,
     /// Independent events behind it (degrees of freedom + 1).
     brakings: usize,
 }
@@ -180,7 +180,9 @@ fn braking_rigidity(ev: &Evidence, s: &Settings) -> Option<Rigidity> {
 
 /// The forward axis from the brakings; with the robust method replaced by the fit over every
 /// speed change (`fit`) when the two agree, then combined with the constant-speed slopes' axis,
-/// inverse-covariance weighted.
+/// inverse-covariance weighted. The fit's covariance is widened by its disagreement with the
+/// brakings beyond their own 95 % bound ([`unexplained_disagreement`]); that widening weights
+/// nothing, it only bounds.
 fn forward(ev: &Evidence, s: &Settings, fit: Option<FittedAxis>) -> Option<Forward> {
     let f = ev.forward.as_ref()?;
     let (covariance, brakings) = forward_covariance(&ev.brakings, &f.outlier, &f.x_sf);
@@ -194,29 +196,54 @@ fn forward(ev: &Evidence, s: &Settings, fit: Option<FittedAxis>) -> Option<Forwa
     }
     // The fit over every speed change holds the brakings too, and far more: it replaces the
     // braking consensus once it agrees with it (the consensus still guards rigidity).
+    let mut disagreement = Matrix3::zeros();
     if let Some(fit) = fit {
         if fit.x_sf.angle(&out.x).to_degrees() <= FIT_AGREEMENT_DEG {
+            disagreement = unexplained_disagreement(&fit.x_sf, &out);
             out.x = fit.x_sf;
             out.covariance = fit.covariance;
             out.brakings = fit.blocks;
         }
     }
+    combine_slopes(ev, s, &mut out);
+    let project = Matrix3::identity() - out.x * out.x.transpose();
+    out.covariance += project * disagreement * project;
+    Some(out)
+}
+
+/// Combines `out` with the constant-speed slopes' axis when there is one and it agrees.
+fn combine_slopes(ev: &Evidence, s: &Settings, out: &mut Forward) {
     if !s.slope_forward_axis {
-        return Some(out);
+        return;
     }
     let Some((x_slope, u_slope_deg)) = ev
         .bias
         .forward_axis_from_slopes(s.calibrated_min_constant_speed_events)
     else {
-        return Some(out);
+        return;
     };
     let u_braking_deg = along_max_deg(&out.covariance, &out.x);
     let agree =
         x_slope.angle(&out.x).to_degrees() <= 3.0 * u_braking_deg.hypot(u_slope_deg).max(1.0);
     if agree {
-        combine(&mut out, x_slope, u_slope_deg.max(0.05).to_radians());
+        combine(out, x_slope, u_slope_deg.max(0.05).to_radians());
     }
-    Some(out)
+}
+
+/// The part of the fit's disagreement with the braking consensus `consensus` that the brakings'
+/// own 95 % bound (Student-t for their number) does not explain, as a covariance along the
+/// disagreement (tangent plane of `x_fit`, rad²). The fit holds the brakings and far more, so
+/// while both measure one axis their difference stays within the brakings' scatter; what is
+/// beyond is an error the fit's spans share (a frame pitching with the speed change, a lever arm)
+/// that the fit's own scatter cannot show, while each braking's pitch is corrected.
+fn unexplained_disagreement(x_fit: &Vec3, consensus: &Forward) -> Matrix3<f64> {
+    let d = consensus.x - x_fit * x_fit.dot(&consensus.x);
+    let Some(u) = d.try_normalize(1e-12) else {
+        return Matrix3::zeros();
+    };
+    let t = Z_95 * student_factor(consensus.brakings.saturating_sub(1));
+    let excess = d.norm_squared() - t * t * along(&consensus.covariance, &u);
+    u * u.transpose() * excess.max(0.0)
 }
 
 /// Inverse-covariance combination, in the tangent plane of the braking axis, with a second
@@ -247,7 +274,7 @@ fn combine(out: &mut Forward, x_other: Vec3, sigma_rad: f64) {
 }
 
 /// The larger 1σ of a forward-axis covariance across the tangent plane, deg.
-fn along_max_deg(c: &nalgebra::Matrix3<f64>, x: &Vec3) -> f64 {
+fn along_max_deg(c: &Matrix3<f64>, x: &Vec3) -> f64 {
     let (u, v) = tangent_basis(x);
     along(c, &u).max(along(c, &v)).sqrt().to_degrees()
 }
@@ -475,5 +502,50 @@ pub(crate) fn acc_bias_known_sf(sol: &Solution) -> [bool; 3] {
     match &sol.rotation {
         Some(r) => sensor_axes_known(r, sol.acc_bias_known_bf),
         None => [false; 3],
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A consensus of `brakings` along x with an isotropic 1σ of `sigma_deg`.
+    fn consensus(sigma_deg: f64, brakings: usize) -> Forward {
+        let x = Vec3::x();
+        let project = Matrix3::identity() - x * x.transpose();
+        Forward {
+            x,
+            covariance: project * sigma_deg.to_radians().powi(2),
+            brakings,
+        }
+    }
+
+    /// The fit `deg` away from x, tilted about y.
+    fn fit_tilted(deg: f64) -> Vec3 {
+        let a = deg.to_radians();
+        Vec3::new(a.cos(), 0.0, a.sin())
+    }
+
+    #[test]
+    fn a_disagreement_within_the_brakings_bound_adds_nothing() {
+        // 10 brakings, 0.3° each: their 95 % bound is 2.262 × 0.3° = 0.68°.
+        let c = consensus(0.3, 10);
+        assert_eq!(
+            unexplained_disagreement(&fit_tilted(0.6), &c),
+            Matrix3::zeros()
+        );
+    }
+
+    #[test]
+    fn a_disagreement_beyond_the_brakings_bound_widens_along_it_only() {
+        let c = consensus(0.3, 10);
+        let x_fit = fit_tilted(1.5);
+        let w = unexplained_disagreement(&x_fit, &c);
+        let bound_deg: f64 = 2.262 * 0.3;
+        let expected = (1.5_f64.to_radians().sin()).powi(2) - bound_deg.to_radians().powi(2);
+        assert!((w.trace() - expected).abs() < 1e-3 * expected, "{w}");
+        // Along the tilt only: nothing across it (y here) nor along the fit's axis.
+        assert!((w * Vec3::y()).norm() < 1e-15, "{w}");
+        assert!((w * x_fit).norm() < 1e-12, "{w}");
     }
 }
