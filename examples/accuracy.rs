@@ -15,7 +15,7 @@
 //! (errors and bounds about each axis, bias error and bound) for analysis.
 
 use veloframe::estimate::{Estimate, Estimator, Method, Settings, Status};
-use veloframe::frame::{angle_between_deg, from_rows};
+use veloframe::frame::{angle_between_deg, from_rows, Vec3};
 use veloframe::sim::{simulate, variants, Scenario, Truth};
 use veloframe::STANDARD_GRAVITY_MPS2;
 
@@ -30,6 +30,10 @@ struct Outcome {
     remaining_bias_g: Option<f64>,
     /// The largest 95 % accelerometer-bias bound, g.
     bias_bound_g: Option<f64>,
+    /// The remaining accelerometer bias in the true bike frame (x, y, z), signed, g.
+    bias_error_bf_g: Option<[f64; 3]>,
+    /// Sensor axes whose remaining bias is within that axis's 95 % bound (0–3).
+    bias_axes_covered: Option<usize>,
     brakings: u64,
     speed_lag_s: Option<f64>,
     status: Status,
@@ -66,6 +70,17 @@ fn evaluate(est: &Estimate, truth: &Truth) -> Outcome {
             .fold(0.0, f64::max)
             / STANDARD_GRAVITY_MPS2
     });
+    let bias_error_sf = known.then(|| {
+        Vec3::from_fn(|i, _| (est.acc_bias_sf_mps2[i] - truth_bias[i]) / STANDARD_GRAVITY_MPS2)
+    });
+    let bias_error_bf_g = bias_error_sf
+        .zip(from_rows(true_rows))
+        .map(|(e, t)| (t * e).into());
+    let bias_axes_covered = bias_error_sf.zip(est.acc_bias_bound_95_mps2).map(|(e, b)| {
+        (0..3)
+            .filter(|&i| e[i].abs() * STANDARD_GRAVITY_MPS2 <= b[i])
+            .count()
+    });
     Outcome {
         error_deg,
         error_axes_deg,
@@ -75,6 +90,8 @@ fn evaluate(est: &Estimate, truth: &Truth) -> Outcome {
         bias_bound_g: est
             .acc_bias_bound_95_mps2
             .map(|b| b.iter().fold(0.0_f64, |m, v| m.max(*v)) / STANDARD_GRAVITY_MPS2),
+        bias_error_bf_g,
+        bias_axes_covered,
         brakings: est.events.braking_accepted,
         speed_lag_s: est.speed_lag_s,
         status: est.status,
@@ -327,15 +344,18 @@ fn dump(all: &[Ride]) -> std::io::Result<()> {
     };
     let mut out = String::from(
         "scenario,variant,seed,rigid,method,status,error_deg,error_x_deg,error_y_deg,error_z_deg,\
-         bound_deg,bound_x_deg,bound_y_deg,bound_z_deg,bias_error_g,bias_bound_g,brakings,speed_lag_s,handlebar\n",
+         bound_deg,bound_x_deg,bound_y_deg,bound_z_deg,bias_error_g,bias_bound_g,brakings,speed_lag_s,handlebar,\
+         bias_error_bf_x_g,bias_error_bf_y_g,bias_error_bf_z_g,bias_axes_covered\n",
     );
     let opt = |v: Option<f64>| v.map(|x| format!("{x:.4}")).unwrap_or_default();
     for r in all {
         for (method, o) in [("robust", &r.robust), ("paper", &r.paper)] {
             let e = o.error_axes_deg.map_or([None; 3], |a| a.map(Some));
             let b = o.bound_axes_deg.map_or([None; 3], |a| a.map(Some));
-            out += &format!(
-                "{},{},{},{},{method},{:?},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
+            let be = o.bias_error_bf_g.map_or([None; 3], |a| a.map(Some));
+            out +=
+                &format!(
+                "{},{},{},{},{method},{:?},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
                 r.scenario,
                 r.variant,
                 r.seed,
@@ -354,6 +374,10 @@ fn dump(all: &[Ride]) -> std::io::Result<()> {
                 o.brakings,
                 opt(o.speed_lag_s),
                 o.handlebar,
+                opt(be[0]),
+                opt(be[1]),
+                opt(be[2]),
+                o.bias_axes_covered.map(|n| n.to_string()).unwrap_or_default(),
             );
         }
     }
