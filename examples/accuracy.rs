@@ -14,6 +14,7 @@
 //! runs N rides at once (default: all cores); `DUMP=rides.csv` writes one row per ride and method
 //! (errors and bounds about each axis, bias error and bound) for analysis.
 
+use nalgebra::Rotation3;
 use veloframe::estimate::{Estimate, Estimator, Method, Settings, Status};
 use veloframe::frame::{angle_between_deg, from_rows, Vec3};
 use veloframe::sim::{simulate, variants, Scenario, Truth};
@@ -41,10 +42,21 @@ struct Outcome {
     time_to_orientation_s: Option<f64>,
 }
 
-/// The accelerometer bias at the end of the ride (start + warm-up drift), sensor frame, m/s².
-fn final_bias(truth: &Truth) -> [f64; 3] {
+/// The offset the accelerometer shows at the end of the ride while the bike stands or rolls
+/// level, sensor frame, m/s²: the additive bias (start + warm-up drift) plus each axis's
+/// scale-factor error on its share of gravity. At a fixed mount the two cannot be told apart from
+/// the ride, and subtracting their sum is what leaves level riding unbiased; the scale-factor part
+/// is up to ~0.005 g per axis here (0.5 % 1σ).
+fn final_offset(truth: &Truth, sensor_to_bike: Option<Rotation3<f64>>) -> [f64; 3] {
     let w = 1.0 - (-truth.duration_s / truth.bias_drift_time_constant_s).exp();
-    std::array::from_fn(|i| truth.acc_bias_sf_mps2[i] + w * truth.acc_bias_drift_sf_mps2[i])
+    let gravity_sf = sensor_to_bike.map_or(Vec3::zeros(), |r| {
+        r.inverse() * Vec3::new(0.0, 0.0, STANDARD_GRAVITY_MPS2)
+    });
+    std::array::from_fn(|i| {
+        truth.acc_bias_sf_mps2[i]
+            + w * truth.acc_bias_drift_sf_mps2[i]
+            + truth.acc_scale_error[i] * gravity_sf[i]
+    })
 }
 
 fn evaluate(est: &Estimate, truth: &Truth) -> Outcome {
@@ -62,7 +74,7 @@ fn evaluate(est: &Estimate, truth: &Truth) -> Outcome {
         let v = (e * t.inverse()).scaled_axis();
         [v.x, v.y, v.z].map(f64::to_degrees)
     });
-    let truth_bias = final_bias(truth);
+    let truth_bias = final_offset(truth, from_rows(true_rows));
     let known = est.acc_bias_known.iter().all(|k| *k);
     let remaining_bias_g = known.then(|| {
         (0..3)
