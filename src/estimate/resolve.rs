@@ -234,8 +234,9 @@ fn combine_slopes(ev: &Evidence, s: &Settings, out: &mut Forward) {
 /// own 95 % bound (Student-t for their number) does not explain, as a covariance along the
 /// disagreement (tangent plane of `x_fit`, rad²). The fit holds the brakings and far more, so
 /// while both measure one axis their difference stays within the brakings' scatter; what is
-/// beyond is an error the fit's spans share (a frame pitching with the speed change, a lever arm)
-/// that the fit's own scatter cannot show, while each braking's pitch is corrected.
+/// beyond is an error the fit's spans share (grade changes within speed changes, a frame pitching
+/// with them, a lever arm) that the fit's own scatter cannot show, while each braking's pitch is
+/// corrected.
 fn unexplained_disagreement(x_fit: &Vec3, consensus: &Forward) -> Matrix3<f64> {
     let d = consensus.x - x_fit * x_fit.dot(&consensus.x);
     let Some(u) = d.try_normalize(1e-12) else {
@@ -528,7 +529,7 @@ mod tests {
 
     #[test]
     fn a_disagreement_within_the_brakings_bound_adds_nothing() {
-        // 10 brakings, 0.3° each: their 95 % bound is 2.262 × 0.3° = 0.68°.
+        // 10 brakings, their consensus 0.3° (1σ): its 95 % bound is 2.262 × 0.3° = 0.68°.
         let c = consensus(0.3, 10);
         assert_eq!(
             unexplained_disagreement(&fit_tilted(0.6), &c),
