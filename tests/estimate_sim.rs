@@ -9,6 +9,14 @@ fn ride(name: &str, seed: u64, duration_s: f64) -> SimulatedRide {
     simulate(&Scenario::named(name).expect("scenario"), seed, duration_s)
 }
 
+/// A ride of scenario `name` in the physics variant `variant`.
+fn variant_ride(name: &str, variant: &str, seed: u64, duration_s: f64) -> SimulatedRide {
+    let scenario = Scenario::named(name)
+        .and_then(|s| s.with_variant(variant))
+        .expect("scenario and variant");
+    simulate(&scenario, seed, duration_s)
+}
+
 fn estimate(ride: &SimulatedRide) -> Estimate {
     let mut e = Estimator::new(Settings::default()).expect("defaults");
     e.update_batch(&ride.samples);
@@ -88,10 +96,7 @@ fn handlebar_phone_is_recognised() {
 /// the brakings then point far apart, and the estimator restarts instead of answering.
 #[test]
 fn remount_unseen_by_brakings_is_no_confident_answer() {
-    let scenario = Scenario::named("remount")
-        .and_then(|s| s.with_variant("gps_speed"))
-        .expect("scenario");
-    let ride = simulate(&scenario, 6, 900.0);
+    let ride = variant_ride("remount", "gps_speed", 6, 900.0);
     let est = estimate(&ride);
     assert!(
         est.warnings.iter().any(|w| w.code == "mounting_changed"),
@@ -113,10 +118,7 @@ fn remount_unseen_by_brakings_is_no_confident_answer() {
 /// 0.71° and a bias 0.015 g off. The disagreement beyond the brakings' bound now widens the bound.
 #[test]
 fn a_fit_the_brakings_contradict_is_not_a_confident_answer() {
-    let scenario = Scenario::named("flat")
-        .and_then(|s| s.with_variant("ramps"))
-        .expect("scenario");
-    let ride = simulate(&scenario, 1, 900.0);
+    let ride = variant_ride("flat", "ramps", 1, 900.0);
     let est = estimate(&ride);
     let err = orientation_error_deg(&est, &ride);
     let bound = est.orientation_bound_95_deg.expect("a bound");
