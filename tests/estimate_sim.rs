@@ -124,3 +124,21 @@ fn a_fit_the_brakings_contradict_is_not_a_confident_answer() {
     let bound = est.orientation_bound_95_deg.expect("a bound");
     assert!(err <= bound, "error {err}° beyond the bound {bound}°");
 }
+
+/// A GPS speedometer lags: the estimator finds a lag near the drawn one (seed 2: 1.41 s drawn,
+/// 1.0 s found — the fit's lags come in 0.25-s steps and a fix is itself a smoothed speed). The
+/// lag is chosen again as spans arrive: a choice that stopped following the fit would stay 0.
+#[test]
+fn a_lagging_gps_speed_has_its_lag_found() {
+    let ride = variant_ride("commute_hills", "gps_speed", 2, 900.0);
+    let truth = ride.truth.model_draws.gps_lag_s.expect("a drawn lag");
+    let est = estimate(&ride);
+    let found = est
+        .speed_lag_s
+        .expect("a lag once the fit has enough spans");
+    assert!(found > 0.0, "lag {found} s (truth {truth} s)");
+    assert!(
+        (found - truth).abs() <= 0.5,
+        "lag {found} s, truth {truth} s"
+    );
+}

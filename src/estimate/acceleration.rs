@@ -13,6 +13,7 @@
 //! of the fitted coefficient, never its direction; noise in `u` (pulse timing, GPS) does the same.
 //! Spans with fast rotation (beyond [`MAX_RATE_DPS`]) are left out.
 
+use std::cell::Cell;
 use std::ops::{Add, Sub};
 
 use nalgebra::{Matrix3, Matrix4, SMatrix, SVector};
@@ -309,6 +310,9 @@ pub(crate) struct LaggedMeans {
 pub(crate) struct AccelerationFit {
     fits: [LagFit; LAGS_S.len()],
     pub spans: u64,
+    /// [`Self::lag_index`] since the last span (nine solves; asked for several times between
+    /// spans: per resolve, per braking, per snapshot).
+    lag_index: Cell<Option<usize>>,
 }
 
 impl AccelerationFit {
@@ -334,6 +338,7 @@ impl AccelerationFit {
             fit.add(span, &p, &m.specific_force_mps2);
         }
         self.spans += 1;
+        self.lag_index.set(None);
         true
     }
 
@@ -342,6 +347,15 @@ impl AccelerationFit {
     /// against lag 0, `n·ln(RSS₀ / RSS)`, above [`LAG_EVIDENCE`] — noise alone (a rough road) must
     /// not move the windows of a wheel sensor's brakings.
     pub(crate) fn lag_index(&self) -> usize {
+        if let Some(k) = self.lag_index.get() {
+            return k;
+        }
+        let k = self.choose_lag();
+        self.lag_index.set(Some(k));
+        k
+    }
+
+    fn choose_lag(&self) -> usize {
         let n = self.spans as f64;
         if n < MIN_SPANS {
             return 0;

@@ -179,13 +179,19 @@ pub(crate) fn braking_vector(
 
 /// The braking's deceleration vector (robust method) with its windows taken each lag of [`LAGS_S`]
 /// earlier (`None` where the ring no longer holds them), so that the vector can follow the
-/// speedometer's lag when the fit finds it later in the ride.
+/// speedometer's lag when the fit finds it later in the ride. `taken` is the vector already taken
+/// at the lag of that index (its windows are not summed again).
 pub(crate) fn vectors_at_lags(
     ring: &Ring<ImuRecord>,
     c: &BrakingCandidate,
     gyro_bias_dps: Vec3,
+    taken: (usize, Vec3),
 ) -> [Option<Vec3>; LAGS_S.len()] {
-    LAGS_S.map(|lag| {
+    std::array::from_fn(|k| {
+        if k == taken.0 {
+            return Some(taken.1);
+        }
+        let lag = LAGS_S[k];
         let st = braking_stats(
             ring,
             c.steady_start_s - lag,

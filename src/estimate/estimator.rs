@@ -556,11 +556,11 @@ impl Estimator {
         let gb = self.gyro_bias();
         // A late speedometer (GPS) sees the braking late: take the accelerometer where it was.
         // (The paper's method stays the paper's: no lag.)
-        let lag = if self.settings.method == Method::Robust {
-            self.evidence.acceleration.lag_s()
-        } else {
-            0.0
+        let lag_index = match self.settings.method {
+            Method::Robust => self.evidence.acceleration.lag_index(),
+            Method::Paper => 0,
         };
+        let lag = LAGS_S[lag_index];
         let lagged = BrakingCandidate {
             steady_start_s: c.steady_start_s - lag,
             start_s: c.start_s - lag,
@@ -582,7 +582,7 @@ impl Estimator {
                 let index = self.log.add(event, None);
                 // Only the robust method follows the lag.
                 let at_lags = match self.settings.method {
-                    Method::Robust => vectors_at_lags(&self.ring, &c, gb),
+                    Method::Robust => vectors_at_lags(&self.ring, &c, gb, (lag_index, a)),
                     Method::Paper => Default::default(),
                 };
                 self.evidence.add_braking(BrakingVector {

@@ -102,10 +102,9 @@ pub(crate) fn braking_stats(
     let mut rate = Vec3::zeros();
     let mut attitude = Vec3::zeros();
     let mut prev_t = f64::NAN;
-    let mut i = lo;
-    while let Some(r) = ring.get(i) {
+    let mut add = |r: &ImuRecord| {
         if r.time_s > t2 {
-            break;
+            return false;
         }
         let a = vec3(r.accelerometer_mps2);
         let w = vec3(r.gyroscope_dps) - gyro_bias_dps;
@@ -123,8 +122,10 @@ pub(crate) fn braking_stats(
             acc2 += a;
             att2 += attitude;
         }
-        i += 1;
-    }
+        true
+    };
+    let (older, newer) = ring.slices_from(lo);
+    let _ = older.iter().all(&mut add) && newer.iter().all(&mut add);
     if n1 < 3 || n2 < 3 {
         return None;
     }
