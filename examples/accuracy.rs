@@ -63,10 +63,8 @@ fn evaluate(est: &Estimate, truth: &Truth) -> Outcome {
     let true_rows = truth
         .rotation_after_remount_sf_to_bf
         .unwrap_or(truth.rotation_sf_to_bf);
-    let pair = est
-        .rotation_sf_to_bf
-        .and_then(from_rows)
-        .zip(from_rows(true_rows));
+    let true_rotation = from_rows(true_rows);
+    let pair = est.rotation_sf_to_bf.and_then(from_rows).zip(true_rotation);
     let error_deg = pair.map(|(e, t)| angle_between_deg(&e, &t));
     // E = R_est·R_trueᵀ maps the true bike frame onto the estimated one: its rotation vector is
     // the error about the bike axes.
@@ -74,25 +72,18 @@ fn evaluate(est: &Estimate, truth: &Truth) -> Outcome {
         let v = (e * t.inverse()).scaled_axis();
         [v.x, v.y, v.z].map(f64::to_degrees)
     });
-    let truth_bias = final_offset(truth, from_rows(true_rows));
+    let truth_bias = final_offset(truth, true_rotation);
     let known = est.acc_bias_known.iter().all(|k| *k);
-    let remaining_bias_g = known.then(|| {
-        (0..3)
-            .map(|i| (est.acc_bias_sf_mps2[i] - truth_bias[i]).abs())
-            .fold(0.0, f64::max)
-            / STANDARD_GRAVITY_MPS2
-    });
-    let bias_error_sf = known.then(|| {
-        Vec3::from_fn(|i, _| (est.acc_bias_sf_mps2[i] - truth_bias[i]) / STANDARD_GRAVITY_MPS2)
-    });
+    // The remaining bias per sensor axis, m/s².
+    let bias_error_sf =
+        known.then(|| Vec3::from_fn(|i, _| est.acc_bias_sf_mps2[i] - truth_bias[i]));
+    let remaining_bias_g = bias_error_sf.map(|e| e.amax() / STANDARD_GRAVITY_MPS2);
     let bias_error_bf_g = bias_error_sf
-        .zip(from_rows(true_rows))
-        .map(|(e, t)| (t * e).into());
-    let bias_axes_covered = bias_error_sf.zip(est.acc_bias_bound_95_mps2).map(|(e, b)| {
-        (0..3)
-            .filter(|&i| e[i].abs() * STANDARD_GRAVITY_MPS2 <= b[i])
-            .count()
-    });
+        .zip(true_rotation)
+        .map(|(e, t)| (t * (e / STANDARD_GRAVITY_MPS2)).into());
+    let bias_axes_covered = bias_error_sf
+        .zip(est.acc_bias_bound_95_mps2)
+        .map(|(e, b)| (0..3).filter(|&i| e[i].abs() <= b[i]).count());
     Outcome {
         error_deg,
         error_axes_deg,
