@@ -14,7 +14,7 @@ use super::evidence::Evidence;
 use super::remount::braking_split;
 use super::solve::{
     forward_axis, lateral_axis_from_sway, lateral_axis_paper, rotation_2d, rotation_3d,
-    tangent_basis,
+    tangent_basis, SwayPlane,
 };
 use super::status::Status;
 use super::{Method, ModeChoice, Settings};
@@ -362,13 +362,16 @@ fn roll_jackknife(ev: &Evidence, ctx: &Context, x: &Vec3, y: &Vec3) -> f64 {
     if ev.sway_blocks.len() < MIN_BLOCKS {
         return 0.0;
     }
+    let plane = SwayPlane::new(x, &ctx.gravity_sf);
+    let y = plane.coordinates(y);
     let angles = ev
         .sway_blocks
         .leave_one_out(&ev.sway_matrix)
         .filter_map(|rest| {
-            let (yb, _) = lateral_axis_from_sway(x, &rest, ev.sway_windows, &ctx.gravity_sf)?;
-            let yb = if yb.dot(y) < 0.0 { -yb } else { yb };
-            Some(y.cross(&yb).dot(x).atan2(y.dot(&yb)))
+            let (yb, _) = plane.lateral(&plane.project(&rest))?;
+            let yb = if yb.dot(&y) < 0.0 { -yb } else { yb };
+            // About x: the plane's basis (u, v) completes x to a right-handed frame.
+            Some((y.x * yb.y - y.y * yb.x).atan2(y.dot(&yb)))
         });
     match jackknife_variance(angles) {
         Some((variance, n)) if n >= MIN_BLOCKS => variance,

@@ -1,6 +1,6 @@
 //! From event vectors to the rotation (paper §3.3, eqs. 7–11) and the improved robust solution.
 
-use nalgebra::{Matrix2, Matrix3, Rotation3, SymmetricEigen};
+use nalgebra::{Matrix2, Matrix3, Rotation3, Vector2};
 
 use super::acceleration::LAGS_S;
 use crate::frame::{rotation_from_bike_axes, Vec3};
@@ -95,46 +95,94 @@ pub(crate) fn lateral_axis_from_sway(
     windows: u64,
     gravity_sf: &Vec3,
 ) -> Option<(Vec3, f64)> {
-    let (u, v) = tangent_basis(x);
-    let m = Matrix2::new(
-        u.dot(&(sway * u)),
-        u.dot(&(sway * v)),
-        v.dot(&(sway * u)),
-        v.dot(&(sway * v)),
-    );
-    if !m.iter().all(|v| v.is_finite()) {
-        return None;
-    }
-    // Bounded iterations: never loops on any input.
-    let eig = SymmetricEigen::try_new(m, 1e-15, 200)?;
-    let (imin, imax) = if eig.eigenvalues[0] <= eig.eigenvalues[1] {
-        (0, 1)
-    } else {
-        (1, 0)
-    };
-    let (lmin, lmax) = (eig.eigenvalues[imin].max(0.0), eig.eigenvalues[imax]);
-    if lmax <= 0.0 || !lmax.is_finite() {
-        return None;
-    }
-    // The sway's least-energy direction is y when the rotations about x and z dominate; pitching
-    // at the cadence (fork bob, a compliant frame) can make z the quieter one. The bike's y is
-    // level on average and z holds gravity: take the eigenvector more nearly ⊥ gravity.
-    let axis = |i: usize| {
-        let e = eig.eigenvectors.column(i);
-        (u * e[0] + v * e[1]).normalize()
-    };
-    let g = gravity_sf.normalize();
-    let (a, b) = (axis(imin), axis(imax));
-    let y = if a.dot(&g).abs() <= b.dot(&g).abs() {
-        a
-    } else {
-        b
-    };
+    let plane = SwayPlane::new(x, gravity_sf);
+    let (e, ratio) = plane.lateral(&plane.project(sway))?;
+    let y = plane.lift(&e);
     if !y.iter().all(|c| c.is_finite()) {
         return None;
     }
-    let uncertainty = (lmin / lmax).sqrt().atan().to_degrees() / (windows.max(1) as f64).sqrt();
+    let uncertainty = ratio.sqrt().atan().to_degrees() / (windows.max(1) as f64).sqrt();
     Some((y, uncertainty))
+}
+
+/// The plane ⊥ a forward axis x, in the coordinates of [`tangent_basis`], where the sway's
+/// lateral axis is sought. The roll jackknife solves it once per block of sway windows at every
+/// resolve, so the basis and gravity's share are computed once.
+pub(crate) struct SwayPlane {
+    u: Vec3,
+    v: Vec3,
+    /// Unit gravity direction's components along u and v.
+    gravity: Vector2<f64>,
+}
+
+impl SwayPlane {
+    pub(crate) fn new(x: &Vec3, gravity_sf: &Vec3) -> SwayPlane {
+        let (u, v) = tangent_basis(x);
+        let g = gravity_sf.normalize();
+        SwayPlane {
+            u,
+            v,
+            gravity: Vector2::new(u.dot(&g), v.dot(&g)),
+        }
+    }
+
+    /// A vector's components along u and v.
+    pub(crate) fn coordinates(&self, w: &Vec3) -> Vector2<f64> {
+        Vector2::new(self.u.dot(w), self.v.dot(w))
+    }
+
+    /// The vector of the plane with these components.
+    pub(crate) fn lift(&self, e: &Vector2<f64>) -> Vec3 {
+        (self.u * e[0] + self.v * e[1]).normalize()
+    }
+
+    /// A sway matrix projected on the plane.
+    pub(crate) fn project(&self, sway: &Matrix3<f64>) -> Matrix2<f64> {
+        let (u, v) = (&self.u, &self.v);
+        let (su, sv) = (sway * u, sway * v);
+        Matrix2::new(u.dot(&su), u.dot(&sv), v.dot(&su), v.dot(&sv))
+    }
+
+    /// The lateral axis (unit, plane coordinates, sign not fixed) of a projected sway matrix and
+    /// the eigenvalue ratio λ_min/λ_max; `None` for a matrix without sway.
+    pub(crate) fn lateral(&self, m: &Matrix2<f64>) -> Option<(Vector2<f64>, f64)> {
+        if !m.iter().all(|v| v.is_finite()) {
+            return None;
+        }
+        let ((lmin, lmax), (emin, emax)) = symmetric_eigen_2x2(m);
+        if lmax <= 0.0 || !lmax.is_finite() {
+            return None;
+        }
+        // The sway's least-energy direction is y when the rotations about x and z dominate;
+        // pitching at the cadence (fork bob, a compliant frame) can make z the quieter one. The
+        // bike's y is level on average and z holds gravity: take the eigenvector more nearly ⊥
+        // gravity.
+        let y = if emin.dot(&self.gravity).abs() <= emax.dot(&self.gravity).abs() {
+            emin
+        } else {
+            emax
+        };
+        Some((y, lmin.max(0.0) / lmax))
+    }
+}
+
+/// Eigenvalues `(min, max)` and unit eigenvectors `(for min, for max)` of a symmetric 2×2 matrix,
+/// in closed form. (The roll jackknife solves one per block of sway windows at every resolve:
+/// nalgebra's iterative `SymmetricEigen` made that the estimator's costliest step.) Equal
+/// eigenvalues give the coordinate axes.
+fn symmetric_eigen_2x2(m: &Matrix2<f64>) -> ((f64, f64), (Vector2<f64>, Vector2<f64>)) {
+    let (a, b, c) = (m[(0, 0)], 0.5 * (m[(0, 1)] + m[(1, 0)]), m[(1, 1)]);
+    let (mean, half_difference) = (0.5 * (a + c), 0.5 * (a - c));
+    let r = (half_difference * half_difference + b * b).sqrt();
+    // (A − λ_max I) v = 0 for either form; the one without cancellation.
+    let v = if r == 0.0 {
+        Vector2::new(1.0, 0.0)
+    } else if half_difference >= 0.0 {
+        Vector2::new(half_difference + r, b).normalize()
+    } else {
+        Vector2::new(b, r - half_difference).normalize()
+    };
+    ((mean - r, mean + r), (Vector2::new(-v.y, v.x), v))
 }
 
 /// Two unit vectors completing the unit vector `x` to an orthonormal basis (`x`, `u`, `v`).
@@ -223,6 +271,28 @@ mod tests {
         let yp = lateral_axis_paper(&x_exact, &ts).unwrap();
         let est = rotation_3d(&x_exact, &yp, &gravity);
         assert!(angle_between_deg(&est, &r) < 1e-6);
+    }
+
+    #[test]
+    fn closed_form_2x2_eigen_solves_its_matrix() {
+        let cases = [
+            Matrix2::new(4.0, 1.0, 1.0, 3.0),
+            Matrix2::new(1.0, -2.0, -2.0, 5.0),
+            Matrix2::new(2.0, 1e-9, 1e-9, 2.0),
+            Matrix2::new(7.0, 0.0, 0.0, 7.0),
+            Matrix2::new(1e-6, 3.0, 3.0, -1e-6),
+        ];
+        for m in cases {
+            let ((lmin, lmax), (emin, emax)) = symmetric_eigen_2x2(&m);
+            assert!(lmin <= lmax);
+            let scale = m.norm();
+            for (l, e) in [(lmin, emin), (lmax, emax)] {
+                assert!((e.norm() - 1.0).abs() < 1e-12, "{m}");
+                assert!((m * e - e * l).norm() <= 1e-12 * scale, "{m}: {l}, {e}");
+            }
+            assert!(emin.dot(&emax).abs() < 1e-12);
+            assert!((lmin + lmax - m.trace()).abs() <= 1e-12 * scale);
+        }
     }
 
     #[test]
