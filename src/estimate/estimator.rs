@@ -254,11 +254,13 @@ impl Estimator {
 
     #[inline]
     fn keep(&mut self, sample: &Sample, acc: Vec3, gyro: Vec3) {
-        self.ring.push(ImuRecord {
-            time_s: sample.time_s,
-            accelerometer_mps2: sample.accelerometer_mps2,
-            gyroscope_dps: sample.gyroscope_dps,
-        });
+        let record = ImuRecord::after(
+            self.ring.newest(),
+            sample.time_s,
+            sample.accelerometer_mps2,
+            sample.gyroscope_dps,
+        );
+        self.ring.push(record);
         self.sums.acc += acc;
         self.sums.gyro += gyro;
         self.sums.n += 1.0;

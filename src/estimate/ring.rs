@@ -63,6 +63,12 @@ impl<T: Copy + Default> Ring<T> {
         }
     }
 
+    /// The newest element.
+    #[inline]
+    pub(crate) fn newest(&self) -> Option<&T> {
+        self.len.checked_sub(1).and_then(|i| self.get(i))
+    }
+
     /// The elements from the `start`-th oldest to the newest, as the two runs they sit in (the
     /// second is empty when they do not wrap): loops over them need no index arithmetic.
     #[inline]

@@ -9,6 +9,33 @@ pub(crate) struct ImuRecord {
     pub time_s: f64,
     pub accelerometer_mps2: [f64; 3],
     pub gyroscope_dps: [f64; 3],
+    /// Sums of the accelerometer (m/s²) and the gyroscope (deg/s) over this sample and every one
+    /// before it: a window's means are two lookups instead of a loop (each speed-change span
+    /// takes nine windows, one per speedometer lag). In f64 the sums lose nothing that matters:
+    /// after a day at 400 Hz they are ≈ 3·10⁸ m/s², a window mean's rounding ≈ 10⁻⁹ m/s².
+    running_accelerometer: Vec3,
+    running_gyroscope: Vec3,
+}
+
+impl ImuRecord {
+    /// The record of a sample that follows `previous` (`None`: the first).
+    pub(crate) fn after(
+        previous: Option<&ImuRecord>,
+        time_s: f64,
+        accelerometer_mps2: [f64; 3],
+        gyroscope_dps: [f64; 3],
+    ) -> ImuRecord {
+        let (acc, gyro) = previous.map_or((Vec3::zeros(), Vec3::zeros()), |p| {
+            (p.running_accelerometer, p.running_gyroscope)
+        });
+        ImuRecord {
+            time_s,
+            accelerometer_mps2,
+            gyroscope_dps,
+            running_accelerometer: acc + vec3(accelerometer_mps2),
+            running_gyroscope: gyro + vec3(gyroscope_dps),
+        }
+    }
 }
 
 /// Statistics of the samples with `start_s ≤ t ≤ end_s`.
@@ -26,16 +53,26 @@ fn first_index_at_or_after(ring: &Ring<ImuRecord>, t_s: f64) -> Option<usize> {
     if oldest.time_s > t_s {
         return None;
     }
-    let (mut lo, mut hi) = (0usize, ring.len());
+    Some(partition_point(ring, 0, |r| r.time_s < t_s))
+}
+
+/// The first index from `lo` on where `before` is false (it must be true up to some index and
+/// false after it), by binary search.
+fn partition_point(
+    ring: &Ring<ImuRecord>,
+    lo: usize,
+    before: impl Fn(&ImuRecord) -> bool,
+) -> usize {
+    let (mut lo, mut hi) = (lo, ring.len());
     while lo < hi {
         let mid = (lo + hi) / 2;
-        if ring.get(mid).map(|r| r.time_s < t_s).unwrap_or(false) {
+        if ring.get(mid).is_some_and(&before) {
             lo = mid + 1;
         } else {
             hi = mid;
         }
     }
-    Some(lo)
+    lo
 }
 
 /// Statistics over `[start_s, end_s]`; `None` when the ring does not reach back to `start_s`
@@ -47,28 +84,19 @@ pub(crate) fn window_stats(
     gyro_bias_dps: Vec3,
 ) -> Option<WindowStats> {
     let lo = first_index_at_or_after(ring, start_s)?;
-    let mut n = 0usize;
-    let mut acc = Vec3::zeros();
-    let mut rate = Vec3::zeros();
-    // The two runs of the ring in order, summed in the same order as one loop over `get(i)`
-    // would (the same floating-point sums), without its per-sample wrap test.
-    let mut add = |r: &ImuRecord| {
-        if r.time_s > end_s {
-            return false;
-        }
-        acc += vec3(r.accelerometer_mps2);
-        rate += vec3(r.gyroscope_dps) - gyro_bias_dps;
-        n += 1;
-        true
-    };
-    let (older, newer) = ring.slices_from(lo);
-    let _ = older.iter().all(&mut add) && newer.iter().all(&mut add);
+    let end = partition_point(ring, lo, |r| r.time_s <= end_s);
+    let n = end - lo;
     if n < 3 {
         return None;
     }
+    let (first, last) = (ring.get(lo)?, ring.get(end - 1)?);
+    let acc =
+        last.running_accelerometer - first.running_accelerometer + vec3(first.accelerometer_mps2);
+    let gyro = last.running_gyroscope - first.running_gyroscope + vec3(first.gyroscope_dps);
+    let n = n as f64;
     Some(WindowStats {
-        mean_accelerometer_mps2: acc / n as f64,
-        mean_rate_dps: rate / n as f64,
+        mean_accelerometer_mps2: acc / n,
+        mean_rate_dps: gyro / n - gyro_bias_dps,
     })
 }
 
@@ -147,11 +175,9 @@ mod tests {
         let mut ring = Ring::new(1000);
         for k in 0..500 {
             let t = k as f64 * 0.01;
-            ring.push(ImuRecord {
-                time_s: t,
-                accelerometer_mps2: [if t >= 2.0 { 1.0 } else { 0.0 }, 0.0, 9.8],
-                gyroscope_dps: [0.0, 0.0, 2.0 + 1.0], // 1 deg/s bias
-            });
+            let acc = [if t >= 2.0 { 1.0 } else { 0.0 }, 0.0, 9.8];
+            let gyro = [0.0, 0.0, 2.0 + 1.0]; // 1 deg/s bias
+            ring.push(ImuRecord::after(ring.newest(), t, acc, gyro));
         }
         let s = window_stats(&ring, 2.0, 3.0, Vec3::new(0.0, 0.0, 1.0)).unwrap();
         assert!((s.mean_accelerometer_mps2.x - 1.0).abs() < 1e-12);
