@@ -190,6 +190,7 @@ struct LagFit {
 
 /// The fitted forward axis, with its covariance (sensor frame, rad²) and the independent blocks
 /// behind it (degrees of freedom + 1).
+#[derive(Debug, Clone, Copy)]
 pub(crate) struct FittedAxis {
     pub x_sf: Vec3,
     pub covariance: Matrix3<f64>,
@@ -313,6 +314,9 @@ pub(crate) struct AccelerationFit {
     /// [`Self::lag_index`] since the last span (nine solves; asked for several times between
     /// spans: per resolve, per braking, per snapshot).
     lag_index: Cell<Option<usize>>,
+    /// [`Self::axis`] since the last span (its jackknife solves the fit once per block; asked at
+    /// every resolve, and several resolves can fall between two spans).
+    axis: Cell<Option<Option<FittedAxis>>>,
 }
 
 impl AccelerationFit {
@@ -339,6 +343,7 @@ impl AccelerationFit {
         }
         self.spans += 1;
         self.lag_index.set(None);
+        self.axis.set(None);
         true
     }
 
@@ -391,7 +396,12 @@ impl AccelerationFit {
 
     /// The forward axis at the speedometer's lag.
     pub(crate) fn axis(&self) -> Option<FittedAxis> {
-        self.fits[self.lag_index()].axis()
+        if let Some(axis) = self.axis.get() {
+            return axis;
+        }
+        let axis = self.fits[self.lag_index()].axis();
+        self.axis.set(Some(axis));
+        axis
     }
 }
 
