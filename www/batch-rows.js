@@ -2,7 +2,7 @@
 // One row of the batch table: what a ride's result shows in each column, how rows sort, and the
 // CSV and JSON exports of the table. Every number comes from the wasm core's estimate; nothing is
 // computed here beyond unit changes for display (m/s² → mg).
-import { G_MPS2 } from "./common.js";
+import { G_MPS2, NATURAL_ORDER } from "./common.js";
 
 /**
  * @typedef {"queued"|"reading"|"estimating"|"done"|"error"|"cancelled"} RowState
@@ -130,7 +130,7 @@ export function compareRows(a, b, key, direction) {
   const c =
     typeof va === "number" && typeof vb === "number"
       ? va - vb
-      : String(va).localeCompare(String(vb), "en", { numeric: true });
+      : NATURAL_ORDER.compare(String(va), String(vb));
   return c === 0 ? a.index - b.index : direction * c;
 }
 

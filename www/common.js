@@ -1,12 +1,18 @@
 // @ts-check
 // Shared by the dashboard (main.js, plots.js) and the live page (live.js): the ride-time format,
-// the x/y/z plot colours, standard gravity and the canonical ride CSV's channels.
+// the x/y/z plot colours, standard gravity, the natural text order and the canonical ride CSV's
+// channels.
 
 /** Colours of the x, y and z series in every plot. */
 export const COLORS = ["#d62728", "#2ca02c", "#1f77b4"];
 
 /** Standard gravity, m/s² (the crate's STANDARD_GRAVITY_MPS2). */
 export const G_MPS2 = 9.80665;
+
+/** Text order with numbers by value ("ride2" before "ride10"), for file paths and table cells.
+ * One collator for every comparison: `localeCompare` with options builds one per call (23 ms of a
+ * 150-ms page task when a folder of 100 rides was grouped). */
+export const NATURAL_ORDER = new Intl.Collator("en", { numeric: true });
 
 /** Ride time in seconds as m:ss.s ("–" when unknown). */
 export function fmtTime(s) {

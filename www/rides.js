@@ -9,6 +9,8 @@
 // - hidden files (a name starting with ".", e.g. .DS_Store) are skipped.
 // No file is opened here: rides hold the File objects, which the workers read.
 
+import { NATURAL_ORDER } from "./common.js";
+
 /**
  * @typedef {{ file: File, path: string }} RideFile  one file and its path inside the drop
  * @typedef {{ name: string, files: RideFile[], bytes: number }} Ride  one ride: its files, their size
@@ -70,7 +72,7 @@ function groupFolder(path) {
 export function groupRides(files) {
   const sorted = files
     .filter((f) => !baseName(f.path).startsWith("."))
-    .sort((a, b) => a.path.localeCompare(b.path, "en", { numeric: true }));
+    .sort((a, b) => NATURAL_ORDER.compare(a.path, b.path));
   /** @type {Map<string, Ride>} */
   const exports = new Map();
   /** @type {Ride[]} */
