@@ -235,7 +235,7 @@ impl CanonicalLayout {
                     0
                 }
                 _ => {
-                    let (value, length) = fast_float2::parse_partial::<f64, _>(rest).ok()?;
+                    let (value, length) = super::number::parse_prefix(rest)?;
                     store(&mut sample, slot, value);
                     length
                 }

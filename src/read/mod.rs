@@ -24,6 +24,7 @@ mod dialect;
 mod dispatch;
 mod fit;
 mod merge;
+mod number;
 mod parallel;
 mod ride;
 mod sniff;
