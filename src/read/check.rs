@@ -130,13 +130,44 @@ impl SampleChecker {
             sample.gyroscope_dps[1],
             sample.gyroscope_dps[2],
         ];
-        if let Some((column, value)) = first_non_finite(sample, &imu) {
+        // The usual sample passes both tests below in one: a magnitude within its limit is also
+        // finite (NaN compares false), and the optional values need only be finite here.
+        let usual = sample.time_s.is_finite()
+            & imu[..3].iter().fold(true, |ok, v| {
+                ok & (v.abs() <= MAX_PLAUSIBLE_ACCELEROMETER_MPS2)
+            })
+            & imu[3..]
+                .iter()
+                .fold(true, |ok, v| ok & (v.abs() <= MAX_PLAUSIBLE_GYROSCOPE_DPS))
+            & [sample.speed_mps, sample.cadence_rpm, sample.pressure_pa]
+                .iter()
+                .fold(true, |ok, v| ok & v.is_none_or(f64::is_finite));
+        if !usual {
+            if let Some(rejected) = self.reject_odd(&imu, sample, line, warnings) {
+                return rejected;
+            }
+        }
+        self.clear_implausible_optional(sample, line, warnings);
+        self.check_order(sample, line, warnings, &imu)
+    }
+
+    /// A sample that is not finite or not plausible: `Some(false)` after the warning, `None`
+    /// when it passes after all.
+    #[cold]
+    fn reject_odd(
+        &self,
+        imu: &[f64; 6],
+        sample: &Sample,
+        line: Option<u64>,
+        warnings: &mut Warnings,
+    ) -> Option<bool> {
+        if let Some((column, value)) = first_non_finite(sample, imu) {
             warnings.add(
                 "not_finite",
                 || "rows dropped: a value is NaN or infinite (expected a finite number)".into(),
                 self.at(line, column, value),
             );
-            return false;
+            return Some(false);
         }
         // Absurd IMU magnitudes: the row is dropped.
         for (i, value) in imu.iter().enumerate() {
@@ -157,10 +188,20 @@ impl SampleChecker {
                     },
                     self.at(line, IMU_COLUMNS[i], *value),
                 );
-                return false;
+                return Some(false);
             }
         }
-        self.clear_implausible_optional(sample, line, warnings);
+        None
+    }
+
+    /// Time order, gaps and clipping of a sample that passed the value checks.
+    fn check_order(
+        &mut self,
+        sample: &Sample,
+        line: Option<u64>,
+        warnings: &mut Warnings,
+        imu: &[f64; 6],
+    ) -> bool {
         // Time order.
         let t = sample.time_s;
         if let Some(last) = self.last_time_s {
