@@ -142,17 +142,15 @@ impl SampleChecker {
             & [sample.speed_mps, sample.cadence_rpm, sample.pressure_pa]
                 .iter()
                 .fold(true, |ok, v| ok & v.is_none_or(f64::is_finite));
-        if !usual {
-            if let Some(rejected) = self.reject_odd(&imu, sample, line, warnings) {
-                return rejected;
-            }
+        if !usual && self.reject_odd(&imu, sample, line, warnings) {
+            return false;
         }
         self.clear_implausible_optional(sample, line, warnings);
         self.check_order(sample, line, warnings, &imu)
     }
 
-    /// A sample that is not finite or not plausible: `Some(false)` after the warning, `None`
-    /// when it passes after all.
+    /// Whether a sample that failed the quick test is dropped: a value not finite or an IMU value
+    /// not plausible (with its warning); false when it passes after all.
     #[cold]
     fn reject_odd(
         &self,
@@ -160,14 +158,14 @@ impl SampleChecker {
         sample: &Sample,
         line: Option<u64>,
         warnings: &mut Warnings,
-    ) -> Option<bool> {
+    ) -> bool {
         if let Some((column, value)) = first_non_finite(sample, imu) {
             warnings.add(
                 "not_finite",
                 || "rows dropped: a value is NaN or infinite (expected a finite number)".into(),
                 self.at(line, column, value),
             );
-            return Some(false);
+            return true;
         }
         // Absurd IMU magnitudes: the row is dropped.
         for (i, value) in imu.iter().enumerate() {
@@ -188,10 +186,10 @@ impl SampleChecker {
                     },
                     self.at(line, IMU_COLUMNS[i], *value),
                 );
-                return Some(false);
+                return true;
             }
         }
-        None
+        false
     }
 
     /// Time order, gaps and clipping of a sample that passed the value checks.

@@ -24,8 +24,9 @@ const POW10_F64: [f64; 23] = [
     1e17, 1e18, 1e19, 1e20, 1e21, 1e22,
 ];
 
-/// `5^q` for `q` in `-22..=0`, normalised to 128 bits (high word first): the entries of
-/// `fast-float2`'s (and std's) Eisel–Lemire table for the exponents a canonical cell can have.
+/// `5^q` for `q` in `-22..=0`, normalised to 128 bits (high word first; below 0 rounded up): the
+/// entries of `fast-float2`'s (and std's) Eisel–Lemire table for the exponents a canonical cell can
+/// have, recomputed by a test.
 const POWER_OF_FIVE_128: [(u64, u64); 23] = [
     (0xf1c90080baf72cb1, 0x5324c68b12dd6339),
     (0x971da05074da7bee, 0xd3f6fc16ebca5e04),
@@ -193,7 +194,7 @@ pub(crate) fn takes_simple_path(s: &[u8]) -> bool {
 
 #[cfg(test)]
 mod tests {
-    use super::{parse_prefix, takes_simple_path};
+    use super::{parse_prefix, takes_simple_path, POWER_OF_FIVE_128};
 
     /// Bits, with every NaN alike.
     fn bits(v: Option<f64>) -> Option<u64> {
@@ -253,6 +254,37 @@ mod tests {
         }
         fn below(&mut self, n: u64) -> u64 {
             self.next() % n
+        }
+    }
+
+    /// The table from first principles: 5^q for q < 0 is 1/5^|q|, whose first 128 significant
+    /// bits, rounded up, are the entry (long division bit by bit); 5^0 is 2^127.
+    #[test]
+    fn powers_of_five_are_the_reciprocals_rounded_up() {
+        for (k, &(hi, lo)) in POWER_OF_FIVE_128.iter().rev().enumerate() {
+            let divisor = 5u128.pow(k as u32);
+            let (mut remainder, mut quotient, mut bits) = (1u128, 0u128, 0);
+            while bits < 128 {
+                remainder <<= 1;
+                let bit = remainder >= divisor;
+                if bit {
+                    remainder -= divisor;
+                }
+                if bit || bits > 0 {
+                    quotient = (quotient << 1) | u128::from(bit);
+                    bits += 1;
+                }
+            }
+            if k == 0 {
+                quotient = 1 << 127;
+            } else if remainder != 0 {
+                quotient += 1;
+            }
+            assert_eq!(
+                (hi, lo),
+                ((quotient >> 64) as u64, quotient as u64),
+                "5^-{k}"
+            );
         }
     }
 
