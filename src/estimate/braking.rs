@@ -12,7 +12,7 @@ use super::acceleration::LAGS_S;
 use super::ring::Ring;
 use super::speed::SpeedUpdate;
 use super::status::Rejection;
-use super::window::{braking_stats, BrakingStats, ImuRecord};
+use super::window::{braking_stats, BrakingStats, RecentImu};
 use super::{Method, Settings};
 use crate::frame::Vec3;
 
@@ -158,12 +158,13 @@ pub(crate) struct BrakingOutcome {
 /// `a_dec = m_II − m_I` with the robust method's pitch correction, and the checks: steady speed
 /// before, no turning, no large attitude change, magnitude consistent with the wheel speed.
 pub(crate) fn braking_vector(
-    ring: &Ring<ImuRecord>,
+    recent: &RecentImu,
     c: &BrakingCandidate,
     gyro_bias_dps: Vec3,
     s: &Settings,
 ) -> BrakingOutcome {
-    let Some(st) = braking_stats(ring, c.steady_start_s, c.start_s, c.end_s, gyro_bias_dps) else {
+    let Some(st) = braking_stats(recent, c.steady_start_s, c.start_s, c.end_s, gyro_bias_dps)
+    else {
         let key = Rejection::BrakingLongerThanBuffer;
         return BrakingOutcome {
             vector: None,
@@ -182,7 +183,7 @@ pub(crate) fn braking_vector(
 /// speedometer's lag when the fit finds it later in the ride. `taken` is the vector already taken
 /// at the lag of that index (its windows are not summed again).
 pub(crate) fn vectors_at_lags(
-    ring: &Ring<ImuRecord>,
+    recent: &RecentImu,
     c: &BrakingCandidate,
     gyro_bias_dps: Vec3,
     taken: (usize, Vec3),
@@ -193,7 +194,7 @@ pub(crate) fn vectors_at_lags(
         }
         let lag = LAGS_S[k];
         let st = braking_stats(
-            ring,
+            recent,
             c.steady_start_s - lag,
             c.start_s - lag,
             c.end_s - lag,

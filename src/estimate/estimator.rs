@@ -16,14 +16,13 @@ use super::handlebar::MountDiagnostics;
 use super::reasons::{reasons, Inputs};
 use super::remount::RemountWatch;
 use super::resolve::{acc_bias_known_sf, resolve, Context, Resolved, Solution};
-use super::ring::Ring;
 use super::slope::{grade_sine, AltitudeFilter};
 use super::solve::BrakingVector;
 use super::speed::{SpeedTracker, SpeedUpdate};
 use super::standstill::{StandstillDetector, StandstillRun};
 use super::status::{Estimate, Event, EventCounts, EventKind, Rejection, Snapshot, Status};
 use super::sway::{SwayAccumulator, SwayWindow};
-use super::window::{window_stats, ImuRecord};
+use super::window::{window_stats, RecentImu};
 use super::{Method, Settings};
 use crate::error::Warnings;
 use crate::frame::{roll_pitch_yaw_deg, rows, vec3, Mode, Vec3};
@@ -90,7 +89,7 @@ impl EventLog {
 #[derive(Debug, Clone)]
 pub struct Estimator {
     settings: Settings,
-    ring: Ring<ImuRecord>,
+    recent: RecentImu,
     speed: SpeedTracker,
     braking: BrakingDetector,
     constant_speed: ConstantSpeedDetector,
@@ -121,7 +120,7 @@ impl Estimator {
     pub fn new(settings: Settings) -> Result<Estimator> {
         settings.validate()?;
         Ok(Estimator {
-            ring: Ring::new(settings.buffer_capacity()),
+            recent: RecentImu::new(settings.buffer_capacity()),
             sway: SwayAccumulator::new(settings.sway_capacity()),
             history: Vec::with_capacity(settings.history_max_snapshots.min(65_536)),
             history_interval_s: settings.history_interval_s,
@@ -254,13 +253,7 @@ impl Estimator {
 
     #[inline]
     fn keep(&mut self, sample: &Sample, acc: Vec3, gyro: Vec3) {
-        let record = ImuRecord::after(
-            self.ring.newest(),
-            sample.time_s,
-            sample.accelerometer_mps2,
-            sample.gyroscope_dps,
-        );
-        self.ring.push(record);
+        self.recent.push(sample.time_s, acc, gyro);
         self.sums.acc += acc;
         self.sums.gyro += gyro;
         self.sums.n += 1.0;
@@ -321,8 +314,12 @@ impl Estimator {
         let gyro_bias = self.gyro_bias();
         let mut means = [LaggedMeans::default(); LAGS_S.len()];
         for (m, lag) in means.iter_mut().zip(LAGS_S) {
-            let Some(w) = window_stats(&self.ring, span.start_s - lag, span.end_s - lag, gyro_bias)
-            else {
+            let Some(w) = window_stats(
+                &self.recent,
+                span.start_s - lag,
+                span.end_s - lag,
+                gyro_bias,
+            ) else {
                 return;
             };
             *m = LaggedMeans {
@@ -569,7 +566,7 @@ impl Estimator {
             end_s: c.end_s - lag,
             ..c
         };
-        let outcome = braking_vector(&self.ring, &lagged, gb, &self.settings);
+        let outcome = braking_vector(&self.recent, &lagged, gb, &self.settings);
         let mut event = Event {
             kind: EventKind::Braking,
             start_s: c.start_s,
@@ -584,7 +581,7 @@ impl Estimator {
                 let index = self.log.add(event, None);
                 // Only the robust method follows the lag.
                 let at_lags = match self.settings.method {
-                    Method::Robust => vectors_at_lags(&self.ring, &c, gb, (lag_index, a)),
+                    Method::Robust => vectors_at_lags(&self.recent, &c, gb, (lag_index, a)),
                     Method::Paper => Default::default(),
                 };
                 self.evidence.add_braking(BrakingVector {
@@ -613,7 +610,7 @@ impl Estimator {
             0.0
         };
         let stats = window_stats(
-            &self.ring,
+            &self.recent,
             start.time_s - lag,
             end.time_s - lag,
             self.gyro_bias(),

@@ -64,27 +64,6 @@ impl<T: Copy + Default> Ring<T> {
     }
 
     /// The newest element.
-    #[inline]
-    pub(crate) fn newest(&self) -> Option<&T> {
-        self.len.checked_sub(1).and_then(|i| self.get(i))
-    }
-
-    /// The elements from the `start`-th oldest to the newest, as the two runs they sit in (the
-    /// second is empty when they do not wrap): loops over them need no index arithmetic.
-    #[inline]
-    pub(crate) fn slices_from(&self, start: usize) -> (&[T], &[T]) {
-        let cap = self.data.len();
-        let start = start.min(self.len);
-        let first = (self.head + start) % cap;
-        let remaining = self.len - start;
-        let straight = remaining.min(cap - first);
-        (
-            &self.data[first..first + straight],
-            &self.data[..remaining - straight],
-        )
-    }
-
-    /// The newest element.
     pub(crate) fn last(&self) -> Option<&T> {
         if self.len == 0 {
             None
@@ -114,11 +93,6 @@ mod tests {
         assert_eq!(r.last(), Some(&5));
         assert_eq!(r.get(0), Some(&3));
         assert_eq!(r.get(3), None);
-        for start in 0..=4 {
-            let (a, b) = r.slices_from(start);
-            let joined: Vec<i32> = a.iter().chain(b).copied().collect();
-            assert_eq!(joined, r.iter().skip(start).copied().collect::<Vec<_>>());
-        }
         r.clear();
         assert_eq!(r.len(), 0);
         assert_eq!(r.last(), None);

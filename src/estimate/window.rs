@@ -1,40 +1,138 @@
-//! Raw IMU samples kept for event windows, and statistics over a time span of them.
+//! The recent IMU samples kept for event windows, and statistics over a time span of them.
+
+use std::ops::{Add, Sub};
 
 use super::ring::Ring;
-use crate::frame::{vec3, Vec3};
+use crate::frame::Vec3;
 
-/// One raw IMU sample in the ring buffer.
+/// Sums over some IMU samples.
 #[derive(Debug, Clone, Copy, Default)]
-pub(crate) struct ImuRecord {
-    pub time_s: f64,
-    pub accelerometer_mps2: [f64; 3],
-    pub gyroscope_dps: [f64; 3],
-    /// Sums of the accelerometer (m/s²) and the gyroscope (deg/s) over this sample and every one
-    /// before it: a window's means are two lookups instead of a loop (each speed-change span
-    /// takes nine windows, one per speedometer lag). In f64 the sums lose nothing that matters:
-    /// after a day at 400 Hz they are ≈ 3·10⁸ m/s², a window mean's rounding ≈ 10⁻⁹ m/s².
-    running_accelerometer: Vec3,
-    running_gyroscope: Vec3,
+struct Sums {
+    /// Σ accelerometer, m/s².
+    accelerometer_mps2: Vec3,
+    /// Σ gyroscope, deg/s.
+    gyroscope_dps: Vec3,
+    /// Σ of the raw attitude (the gyroscope integrated from the ride's start, bias included), deg.
+    attitude_deg: Vec3,
+    /// Σ of the sample times, s.
+    time_s: f64,
 }
 
-impl ImuRecord {
-    /// The record of a sample that follows `previous` (`None`: the first).
-    pub(crate) fn after(
-        previous: Option<&ImuRecord>,
-        time_s: f64,
-        accelerometer_mps2: [f64; 3],
-        gyroscope_dps: [f64; 3],
-    ) -> ImuRecord {
-        let (acc, gyro) = previous.map_or((Vec3::zeros(), Vec3::zeros()), |p| {
-            (p.running_accelerometer, p.running_gyroscope)
-        });
-        ImuRecord {
-            time_s,
-            accelerometer_mps2,
-            gyroscope_dps,
-            running_accelerometer: acc + vec3(accelerometer_mps2),
-            running_gyroscope: gyro + vec3(gyroscope_dps),
+impl Add for Sums {
+    type Output = Sums;
+    fn add(self, o: Sums) -> Sums {
+        Sums {
+            accelerometer_mps2: self.accelerometer_mps2 + o.accelerometer_mps2,
+            gyroscope_dps: self.gyroscope_dps + o.gyroscope_dps,
+            attitude_deg: self.attitude_deg + o.attitude_deg,
+            time_s: self.time_s + o.time_s,
         }
+    }
+}
+
+impl Sub for Sums {
+    type Output = Sums;
+    fn sub(self, o: Sums) -> Sums {
+        Sums {
+            accelerometer_mps2: self.accelerometer_mps2 - o.accelerometer_mps2,
+            gyroscope_dps: self.gyroscope_dps - o.gyroscope_dps,
+            attitude_deg: self.attitude_deg - o.attitude_deg,
+            time_s: self.time_s - o.time_s,
+        }
+    }
+}
+
+/// One IMU sample in the ring: its time and the sums over every sample before it.
+#[derive(Debug, Clone, Copy, Default)]
+struct ImuRecord {
+    time_s: f64,
+    before: Sums,
+}
+
+/// The recent IMU samples (a fixed-capacity ring) as running sums: every window statistic is a few
+/// binary searches and one difference instead of a loop over the window — each speed-change span
+/// takes nine windows and each braking nine pairs, one per speedometer lag. In f64 the sums lose
+/// nothing that matters: after a day at 400 Hz the largest, the sum of times, is ≈ 10¹² s, and a
+/// window mean's rounding stays below 10⁻⁶ of its unit.
+#[derive(Debug, Clone)]
+pub(crate) struct RecentImu {
+    ring: Ring<ImuRecord>,
+    /// The sums over every sample so far.
+    total: Sums,
+    /// The raw attitude at the last sample, deg, and that sample's time, s.
+    attitude_deg: Vec3,
+    last_time_s: Option<f64>,
+}
+
+impl RecentImu {
+    /// Keeps the last `capacity` samples.
+    pub(crate) fn new(capacity: usize) -> RecentImu {
+        RecentImu {
+            ring: Ring::new(capacity),
+            total: Sums::default(),
+            attitude_deg: Vec3::zeros(),
+            last_time_s: None,
+        }
+    }
+
+    /// Adds a sample (times increasing).
+    #[inline]
+    pub(crate) fn push(&mut self, time_s: f64, accelerometer_mps2: Vec3, gyroscope_dps: Vec3) {
+        self.ring.push(ImuRecord {
+            time_s,
+            before: self.total,
+        });
+        let dt = self.last_time_s.map_or(0.0, |t| time_s - t);
+        self.attitude_deg += gyroscope_dps * dt;
+        self.last_time_s = Some(time_s);
+        self.total = self.total
+            + Sums {
+                accelerometer_mps2,
+                gyroscope_dps,
+                attitude_deg: self.attitude_deg,
+                time_s,
+            };
+    }
+
+    /// The sums before the `i`-th oldest sample kept (`len`: all of them).
+    fn before(&self, i: usize) -> Option<Sums> {
+        if i == self.ring.len() {
+            Some(self.total)
+        } else {
+            self.ring.get(i).map(|r| r.before)
+        }
+    }
+
+    /// The sums over the samples `lo..end` and their number; `None` for an empty run.
+    fn run(&self, lo: usize, end: usize) -> Option<(Sums, f64)> {
+        if end <= lo {
+            return None;
+        }
+        Some((self.before(end)? - self.before(lo)?, (end - lo) as f64))
+    }
+
+    /// Index of the first sample with `time_s ≥ t_s`; `None` when nothing is kept or the oldest
+    /// sample kept is after `t_s` (the samples kept do not reach back to `t_s`).
+    fn first_index_at_or_after(&self, t_s: f64) -> Option<usize> {
+        if self.ring.get(0)?.time_s > t_s {
+            return None;
+        }
+        Some(self.partition_point(0, |t| t < t_s))
+    }
+
+    /// The first index from `lo` on whose time fails `before` (true up to some index and false
+    /// after it), by binary search.
+    fn partition_point(&self, lo: usize, before: impl Fn(f64) -> bool) -> usize {
+        let (mut lo, mut hi) = (lo, self.ring.len());
+        while lo < hi {
+            let mid = (lo + hi) / 2;
+            if self.ring.get(mid).is_some_and(|r| before(r.time_s)) {
+                lo = mid + 1;
+            } else {
+                hi = mid;
+            }
+        }
+        lo
     }
 }
 
@@ -46,57 +144,23 @@ pub(crate) struct WindowStats {
     pub mean_rate_dps: Vec3,
 }
 
-/// Index of the first sample with `time_s ≥ t_s` (binary search on increasing times); `None` when
-/// the ring is empty or its oldest sample is after `t_s` (the ring does not reach back to `t_s`).
-fn first_index_at_or_after(ring: &Ring<ImuRecord>, t_s: f64) -> Option<usize> {
-    let oldest = ring.get(0)?;
-    if oldest.time_s > t_s {
-        return None;
-    }
-    Some(partition_point(ring, 0, |r| r.time_s < t_s))
-}
-
-/// The first index from `lo` on where `before` is false (it must be true up to some index and
-/// false after it), by binary search.
-fn partition_point(
-    ring: &Ring<ImuRecord>,
-    lo: usize,
-    before: impl Fn(&ImuRecord) -> bool,
-) -> usize {
-    let (mut lo, mut hi) = (lo, ring.len());
-    while lo < hi {
-        let mid = (lo + hi) / 2;
-        if ring.get(mid).is_some_and(&before) {
-            lo = mid + 1;
-        } else {
-            hi = mid;
-        }
-    }
-    lo
-}
-
-/// Statistics over `[start_s, end_s]`; `None` when the ring does not reach back to `start_s`
+/// Statistics over `[start_s, end_s]`; `None` when the samples kept do not reach back to `start_s`
 /// or holds fewer than 3 samples in the span.
 pub(crate) fn window_stats(
-    ring: &Ring<ImuRecord>,
+    recent: &RecentImu,
     start_s: f64,
     end_s: f64,
     gyro_bias_dps: Vec3,
 ) -> Option<WindowStats> {
-    let lo = first_index_at_or_after(ring, start_s)?;
-    let end = partition_point(ring, lo, |r| r.time_s <= end_s);
-    let n = end - lo;
-    if n < 3 {
+    let lo = recent.first_index_at_or_after(start_s)?;
+    let end = recent.partition_point(lo, |t| t <= end_s);
+    if end - lo < 3 {
         return None;
     }
-    let (first, last) = (ring.get(lo)?, ring.get(end - 1)?);
-    let acc =
-        last.running_accelerometer - first.running_accelerometer + vec3(first.accelerometer_mps2);
-    let gyro = last.running_gyroscope - first.running_gyroscope + vec3(first.gyroscope_dps);
-    let n = n as f64;
+    let (w, n) = recent.run(lo, end)?;
     Some(WindowStats {
-        mean_accelerometer_mps2: acc / n,
-        mean_rate_dps: gyro / n - gyro_bias_dps,
+        mean_accelerometer_mps2: w.accelerometer_mps2 / n,
+        mean_rate_dps: w.gyroscope_dps / n - gyro_bias_dps,
     })
 }
 
@@ -117,67 +181,101 @@ pub(crate) struct BrakingStats {
 /// Braking statistics; `None` when the ring does not reach back to `t0` or a window has fewer than
 /// 3 samples.
 pub(crate) fn braking_stats(
-    ring: &Ring<ImuRecord>,
+    recent: &RecentImu,
     t0: f64,
     t1: f64,
     t2: f64,
     gyro_bias_dps: Vec3,
 ) -> Option<BrakingStats> {
-    let lo = first_index_at_or_after(ring, t0)?;
-    let (mut n1, mut n2) = (0usize, 0usize);
-    let (mut acc1, mut acc2) = (Vec3::zeros(), Vec3::zeros());
-    let (mut att1, mut att2) = (Vec3::zeros(), Vec3::zeros());
-    let mut rate = Vec3::zeros();
-    let mut attitude = Vec3::zeros();
-    let mut prev_t = f64::NAN;
-    let mut add = |r: &ImuRecord| {
-        if r.time_s > t2 {
-            return false;
-        }
-        let a = vec3(r.accelerometer_mps2);
-        let w = vec3(r.gyroscope_dps) - gyro_bias_dps;
-        if prev_t.is_finite() {
-            attitude += w.map(f64::to_radians) * (r.time_s - prev_t);
-        }
-        prev_t = r.time_s;
-        rate += w;
-        if r.time_s < t1 {
-            n1 += 1;
-            acc1 += a;
-            att1 += attitude;
-        } else {
-            n2 += 1;
-            acc2 += a;
-            att2 += attitude;
-        }
-        true
-    };
-    let (older, newer) = ring.slices_from(lo);
-    let _ = older.iter().all(&mut add) && newer.iter().all(&mut add);
-    if n1 < 3 || n2 < 3 {
+    let lo = recent.first_index_at_or_after(t0)?;
+    let mid = recent.partition_point(lo, |t| t < t1);
+    let end = recent.partition_point(mid, |t| t <= t2);
+    if mid - lo < 3 || end - mid < 3 {
         return None;
     }
-    let (f1, f2) = (n1 as f64, n2 as f64);
+    let ((steady, n1), (braking, n2)) = (recent.run(lo, mid)?, recent.run(mid, end)?);
+    // The attitude relative to the first sample, (∫ω − ∫ω at lo) − bias·(t − t_lo), averaged over
+    // each window: the terms at lo are the same in both means and cancel in their difference.
+    let mean_attitude_deg = |w: &Sums, n: f64| (w.attitude_deg - gyro_bias_dps * w.time_s) / n;
     Some(BrakingStats {
-        mean_steady_mps2: acc1 / f1,
-        mean_braking_mps2: acc2 / f2,
-        attitude_change_rad: att2 / f2 - att1 / f1,
-        mean_rate_dps: rate / (f1 + f2),
+        mean_steady_mps2: steady.accelerometer_mps2 / n1,
+        mean_braking_mps2: braking.accelerometer_mps2 / n2,
+        attitude_change_rad: (mean_attitude_deg(&braking, n2) - mean_attitude_deg(&steady, n1))
+            .map(f64::to_radians),
+        mean_rate_dps: (steady.gyroscope_dps + braking.gyroscope_dps) / (n1 + n2) - gyro_bias_dps,
     })
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::frame::vec3;
+
+    /// The statistics the running sums give equal a direct loop over the window's samples, on a
+    /// ring that has wrapped (the records before the windows are gone), with uneven times.
+    #[test]
+    fn running_sums_give_the_windows_loop() {
+        let mut recent = RecentImu::new(1000);
+        let mut kept = Ring::new(1000);
+        let mut t = 0.0;
+        for k in 0..2000u32 {
+            t += 0.01 + 0.002 * f64::from(k % 3);
+            let x = f64::from(k);
+            let acc = [
+                (0.1 * x).sin(),
+                0.5 + (0.07 * x).cos(),
+                9.8 + 0.01 * x.sqrt(),
+            ];
+            let gyro = [
+                3.0 * (0.05 * x).sin(),
+                -1.0 + (0.3 * x).cos(),
+                0.2 * (0.01 * x).sin(),
+            ];
+            recent.push(t, vec3(acc), vec3(gyro));
+            kept.push((t, acc, gyro));
+        }
+        let bias = Vec3::new(0.3, -0.2, 0.1);
+        let (t0, t1, t2) = (t - 9.0, t - 5.5, t - 2.25);
+        let inside: Vec<_> = kept.iter().filter(|r| r.0 >= t0).collect();
+        let (mut n, mut acc, mut att, mut prev) =
+            ([0.0; 2], [Vec3::zeros(); 2], [Vec3::zeros(); 2], None);
+        let (mut attitude, mut rate) = (Vec3::zeros(), Vec3::zeros());
+        for &&(time_s, a, g) in inside.iter().take_while(|r| r.0 <= t2) {
+            let w = vec3(g) - bias;
+            if let Some(p) = prev {
+                attitude += w.map(f64::to_radians) * (time_s - p);
+            }
+            prev = Some(time_s);
+            rate += w;
+            let i = usize::from(time_s >= t1);
+            n[i] += 1.0;
+            acc[i] += vec3(a);
+            att[i] += attitude;
+        }
+        let b = braking_stats(&recent, t0, t1, t2, bias).unwrap();
+        let close = |a: Vec3, b: Vec3| (a - b).norm() <= 1e-9 * (1.0 + b.norm());
+        assert!(close(b.mean_steady_mps2, acc[0] / n[0]));
+        assert!(close(b.mean_braking_mps2, acc[1] / n[1]));
+        assert!(
+            close(b.attitude_change_rad, att[1] / n[1] - att[0] / n[0]),
+            "{b:?}"
+        );
+        assert!(close(b.mean_rate_dps, rate / (n[0] + n[1])));
+        let w = window_stats(&recent, t1, t2, bias).unwrap();
+        assert!(close(w.mean_accelerometer_mps2, acc[1] / n[1]));
+        let oldest = kept.get(0).unwrap().0;
+        assert!(braking_stats(&recent, oldest - 0.001, t1, t2, bias).is_none());
+        assert!(braking_stats(&recent, oldest, t1, t2, bias).is_some());
+    }
 
     #[test]
     fn stats_over_a_span_with_rotation() {
-        let mut ring = Ring::new(1000);
+        let mut ring = RecentImu::new(1000);
         for k in 0..500 {
             let t = k as f64 * 0.01;
-            let acc = [if t >= 2.0 { 1.0 } else { 0.0 }, 0.0, 9.8];
-            let gyro = [0.0, 0.0, 2.0 + 1.0]; // 1 deg/s bias
-            ring.push(ImuRecord::after(ring.newest(), t, acc, gyro));
+            let acc = Vec3::new(if t >= 2.0 { 1.0 } else { 0.0 }, 0.0, 9.8);
+            let gyro = Vec3::new(0.0, 0.0, 2.0 + 1.0); // 1 deg/s bias
+            ring.push(t, acc, gyro);
         }
         let s = window_stats(&ring, 2.0, 3.0, Vec3::new(0.0, 0.0, 1.0)).unwrap();
         assert!((s.mean_accelerometer_mps2.x - 1.0).abs() < 1e-12);
