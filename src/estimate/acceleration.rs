@@ -14,7 +14,6 @@
 //! Spans with fast rotation (beyond [`MAX_RATE_DPS`]) are left out.
 
 use std::cell::Cell;
-use std::ops::{Add, Sub};
 
 use nalgebra::{Matrix3, Matrix4, SMatrix, SVector};
 
@@ -151,29 +150,7 @@ impl Sums {
     }
 }
 
-impl Add for Sums {
-    type Output = Sums;
-    fn add(self, o: Sums) -> Sums {
-        Sums {
-            ptp: self.ptp + o.ptp,
-            ptm: self.ptm + o.ptm,
-            mtm: self.mtm + o.mtm,
-            n: self.n + o.n,
-        }
-    }
-}
-
-impl Sub for Sums {
-    type Output = Sums;
-    fn sub(self, o: Sums) -> Sums {
-        Sums {
-            ptp: self.ptp - o.ptp,
-            ptm: self.ptm - o.ptm,
-            mtm: self.mtm - o.mtm,
-            n: self.n - o.n,
-        }
-    }
-}
+fieldwise_sums!(Sums { ptp, ptm, mtm, n });
 
 /// χ² 95 % quantile for one degree of freedom.
 const CHI2_1_95: f64 = 3.841;

@@ -19,6 +19,26 @@
 //! See `docs/estimator.md` for the method, the decisions where the paper is ambiguous, and the
 //! accuracy figures.
 
+/// `Add` and `Sub` field by field for a struct of sums (the acceleration fit's and the recent
+/// samples' running and per-block sums): `fieldwise_sums!(Sums { a, b, n });`.
+macro_rules! fieldwise_sums {
+    ($t:ident { $($field:ident),+ $(,)? }) => {
+        impl std::ops::Add for $t {
+            type Output = $t;
+            fn add(self, o: $t) -> $t {
+                $t { $($field: self.$field + o.$field),+ }
+            }
+        }
+
+        impl std::ops::Sub for $t {
+            type Output = $t;
+            fn sub(self, o: $t) -> $t {
+                $t { $($field: self.$field - o.$field),+ }
+            }
+        }
+    };
+}
+
 mod acceleration;
 mod bias;
 mod blocks;

@@ -1,7 +1,5 @@
 //! The recent IMU samples kept for event windows, and statistics over a time span of them.
 
-use std::ops::{Add, Sub};
-
 use super::ring::Ring;
 use crate::frame::Vec3;
 
@@ -18,29 +16,12 @@ struct Sums {
     time_s: f64,
 }
 
-impl Add for Sums {
-    type Output = Sums;
-    fn add(self, o: Sums) -> Sums {
-        Sums {
-            accelerometer_mps2: self.accelerometer_mps2 + o.accelerometer_mps2,
-            gyroscope_dps: self.gyroscope_dps + o.gyroscope_dps,
-            attitude_deg: self.attitude_deg + o.attitude_deg,
-            time_s: self.time_s + o.time_s,
-        }
-    }
-}
-
-impl Sub for Sums {
-    type Output = Sums;
-    fn sub(self, o: Sums) -> Sums {
-        Sums {
-            accelerometer_mps2: self.accelerometer_mps2 - o.accelerometer_mps2,
-            gyroscope_dps: self.gyroscope_dps - o.gyroscope_dps,
-            attitude_deg: self.attitude_deg - o.attitude_deg,
-            time_s: self.time_s - o.time_s,
-        }
-    }
-}
+fieldwise_sums!(Sums {
+    accelerometer_mps2,
+    gyroscope_dps,
+    attitude_deg,
+    time_s
+});
 
 /// One IMU sample in the ring: its time and the sums over every sample before it.
 #[derive(Debug, Clone, Copy, Default)]
