@@ -10,8 +10,8 @@ export const COLORS = ["#d62728", "#2ca02c", "#1f77b4"];
 export const G_MPS2 = 9.80665;
 
 /** Text order with numbers by value ("ride2" before "ride10"), for file paths and table cells.
- * One collator for every comparison: `localeCompare` with options builds one per call (23 ms of a
- * 150-ms page task when a folder of 100 rides was grouped). */
+ * One collator for every comparison: `localeCompare` with options builds one per call (sorting 100
+ * paths: 3.4 ms against 0.15 ms, in Node). */
 export const NATURAL_ORDER = new Intl.Collator("en", { numeric: true });
 
 /** Ride time in seconds as m:ss.s ("–" when unknown). */

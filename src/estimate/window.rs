@@ -40,9 +40,8 @@ pub(crate) struct RecentImu {
     ring: Ring<ImuRecord>,
     /// The sums over every sample so far.
     total: Sums,
-    /// The raw attitude at the last sample, deg, and that sample's time, s.
+    /// The raw attitude at the last sample, deg.
     attitude_deg: Vec3,
-    last_time_s: Option<f64>,
 }
 
 impl RecentImu {
@@ -52,20 +51,18 @@ impl RecentImu {
             ring: Ring::new(capacity),
             total: Sums::default(),
             attitude_deg: Vec3::zeros(),
-            last_time_s: None,
         }
     }
 
     /// Adds a sample (times increasing).
     #[inline]
     pub(crate) fn push(&mut self, time_s: f64, accelerometer_mps2: Vec3, gyroscope_dps: Vec3) {
+        let dt = self.ring.last().map_or(0.0, |last| time_s - last.time_s);
         self.ring.push(ImuRecord {
             time_s,
             before: self.total,
         });
-        let dt = self.last_time_s.map_or(0.0, |t| time_s - t);
         self.attitude_deg += gyroscope_dps * dt;
-        self.last_time_s = Some(time_s);
         self.total = self.total
             + Sums {
                 accelerometer_mps2,

@@ -188,13 +188,8 @@ pub(crate) fn parse_prefix(s: &[u8]) -> Option<(f64, usize)> {
 }
 
 #[cfg(test)]
-pub(crate) fn takes_simple_path(s: &[u8]) -> bool {
-    parse_simple(s).is_some()
-}
-
-#[cfg(test)]
 mod tests {
-    use super::{parse_prefix, takes_simple_path, POWER_OF_FIVE_128};
+    use super::{parse_prefix, parse_simple, POWER_OF_FIVE_128};
 
     /// Bits, with every NaN alike.
     fn bits(v: Option<f64>) -> Option<u64> {
@@ -534,7 +529,7 @@ mod tests {
                 (std.to_bits(), cell.len()),
                 "{cell}"
             );
-            simple += usize::from(takes_simple_path(row.as_bytes()));
+            simple += usize::from(parse_simple(row.as_bytes()).is_some());
         }
         // The written ride's numbers all have the plain shape (no exponent, at most 19 digits).
         assert_eq!(simple, cells.len());
@@ -577,7 +572,7 @@ mod tests {
                 m.parse::<u64>().is_ok_and(|m| m <= 1 << 53) && k <= 22
             })
             .count();
-        let simple = rows.iter().filter(|r| takes_simple_path(r)).count();
+        let simple = rows.iter().filter(|r| parse_simple(r).is_some()).count();
         println!(
             "{} cells: {:.1} % mantissa <= 2^53 (one division), {:.1} % on the hand-written path",
             cells.len(),
