@@ -1,6 +1,6 @@
 //! The estimator on short simulated rides (veloframe::sim), asserting accuracy bounds.
 
-use veloframe::estimate::{Estimate, Estimator, Settings, Status};
+use veloframe::estimate::{Estimate, Estimator, Rejection, Settings, Status};
 use veloframe::frame::{angle_between_deg, from_rows, Mode};
 use veloframe::sim::{simulate, Scenario, SimulatedRide};
 use veloframe::STANDARD_GRAVITY_MPS2;
@@ -122,6 +122,21 @@ fn a_fit_the_brakings_contradict_is_not_a_confident_answer() {
     let est = estimate(&ride);
     let err = orientation_error_deg(&est, &ride);
     let bound = est.orientation_bound_95_deg.expect("a bound");
+    assert!(err <= bound, "error {err}° beyond the bound {bound}°");
+}
+
+/// Heavy white vibration (the `white_vibration` model, seed 2 of the accuracy benchmark) spreads
+/// the brakings' directions so wide that the outlier cone drops half of them, and the scatter of
+/// the rest understates the spread: 8.3° off with a 95 % bound of 5.6°. The bound now widens that
+/// scatter back to the whole one's (`bound::truncation_factor`).
+#[test]
+fn brakings_cut_by_the_outlier_cone_do_not_narrow_the_bound() {
+    let ride = variant_ride("flat", "white_vibration", 2, 900.0);
+    let est = estimate(&ride);
+    let err = orientation_error_deg(&est, &ride);
+    let bound = est.orientation_bound_95_deg.expect("a bound");
+    let outliers = est.events.rejections.get(&Rejection::BrakingOutlier);
+    assert!(outliers.is_some_and(|&n| n >= 3), "{:?}", est.events);
     assert!(err <= bound, "error {err}° beyond the bound {bound}°");
 }
 

@@ -8,7 +8,8 @@
 //! within 0.5 % of the exact value for equal σ.
 //!
 //! - About bike y (the forward axis tilting up or down) and about bike z (turning left or right):
-//!   from the brakings' tangent residuals around the consensus, combined with the constant-speed
+//!   from the brakings' tangent residuals around the consensus (widened back for the tails the
+//!   outlier cone cut, [`truncation_factor`], when the consensus is the answer), combined with the constant-speed
 //!   regression's axis when it is used; for the fit over every speed change, its jackknife, widened
 //!   by its disagreement with the brakings beyond their 95 % bound (`resolve.rs`).
 //! - About bike x (the lateral axis rolling): from the sway windows' off-diagonal terms in the
@@ -83,6 +84,46 @@ pub(crate) fn forward_covariance(
     (scatter * scale, n)
 }
 
+/// Largest widening [`truncation_factor`] gives (the brakings inside the cone then look spread
+/// evenly over it: their scatter says nothing more).
+const MAX_TRUNCATION_FACTOR: f64 = 100.0;
+
+/// By how much the variance of brakings' directions kept inside the outlier cone understates the
+/// variance of all of them: the outlier test drops the tails of the scatter along with real
+/// outliers, so the scatter of what is left is too small wherever the brakings' noise is not small
+/// against the cone (heavy vibration). For directions spread as a circular normal of σ per axis
+/// about the consensus and cut at `cone_deg` (c), the mean squared angle inside the cone is
+/// `2σ² − c²·q/(1 − q)`, `q = exp(−c²/2σ²)`; σ is solved from the observed mean (`angles_deg`:
+/// each kept braking's angle to the consensus) and the factor is `2σ²` over that mean (≥ 1; 1 for
+/// a scatter small against the cone, where nothing is cut).
+pub(crate) fn truncation_factor(angles_deg: impl Iterator<Item = f64>, cone_deg: f64) -> f64 {
+    let (sum, n) = angles_deg.fold((0.0, 0usize), |(s, n), a| (s + a * a, n + 1));
+    if n == 0 || sum <= 0.0 || cone_deg <= 0.0 {
+        return 1.0;
+    }
+    let c2 = cone_deg * cone_deg;
+    let mean = sum / n as f64;
+    let inside = |sigma2: f64| {
+        let q = (-c2 / (2.0 * sigma2)).exp();
+        2.0 * sigma2 - c2 * q / (1.0 - q)
+    };
+    // `inside` rises from 0 to c²/2 as σ² grows; bisection on σ² between the untruncated answer
+    // (mean/2, which `inside` can only fall short of) and the widest one kept.
+    let (mut lo, mut hi) = (mean / 2.0, mean / 2.0 * MAX_TRUNCATION_FACTOR);
+    if inside(hi) <= mean {
+        return MAX_TRUNCATION_FACTOR;
+    }
+    for _ in 0..60 {
+        let mid = 0.5 * (lo + hi);
+        if inside(mid) < mean {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    (2.0 * hi / mean).max(1.0)
+}
+
 /// Variance (rad²) of the lateral axis's angle about the forward axis `x`, from the sway sums:
 /// `sway` = Σ M_k and `fourth` = Σ vec(M_k)·vec(M_k)ᵀ over `n` windows (M_k = Re Reᵀ + Im Imᵀ).
 pub(crate) fn lateral_variance(
@@ -109,4 +150,51 @@ pub(crate) fn lateral_variance(
 /// Projects a sensor-frame covariance onto a unit direction.
 pub(crate) fn along(c: &Matrix3<f64>, d: &Vec3) -> f64 {
     d.dot(&(c * d)).max(0.0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{truncation_factor, MAX_TRUNCATION_FACTOR};
+
+    /// Angles (deg) of directions spread as a circular normal of `sigma_deg` per axis (Box–Muller
+    /// on a xorshift generator), the ones beyond `cone_deg` dropped.
+    fn kept_angles(sigma_deg: f64, cone_deg: f64, n: usize) -> Vec<f64> {
+        let mut state = 0x9E37_79B9_7F4A_7C15_u64;
+        let mut uniform = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            ((state >> 11) as f64 + 0.5) / (1u64 << 53) as f64
+        };
+        (0..n)
+            .map(|_| {
+                let (u1, u2) = (uniform(), uniform());
+                let r = (-2.0 * u1.ln()).sqrt() * sigma_deg;
+                let (a, b) = (
+                    r * (std::f64::consts::TAU * u2).cos(),
+                    r * (std::f64::consts::TAU * u2).sin(),
+                );
+                a.hypot(b)
+            })
+            .filter(|&angle| angle <= cone_deg)
+            .collect()
+    }
+
+    #[test]
+    fn the_scatter_cut_by_the_cone_is_widened_back_to_the_whole_ones() {
+        for (sigma, cone) in [(2.0, 8.0), (5.0, 8.0), (8.0, 8.0), (12.0, 8.0)] {
+            let kept = kept_angles(sigma, cone, 400_000);
+            let mean = kept.iter().map(|a| a * a).sum::<f64>() / kept.len() as f64;
+            let factor = truncation_factor(kept.iter().copied(), cone);
+            let sigma2 = factor * mean / 2.0;
+            assert!(
+                (sigma2 / (sigma * sigma) - 1.0).abs() < 0.03,
+                "σ {sigma}: {sigma2:.2}"
+            );
+        }
+        // Nothing cut: no widening; directions even over the cone: the widest.
+        assert!((truncation_factor([0.1, -0.2, 0.15].into_iter(), 8.0) - 1.0).abs() < 1e-9);
+        let even = (0..1000).map(|k| 8.0 * (f64::from(k) / 1000.0).sqrt());
+        assert_eq!(truncation_factor(even, 8.0), MAX_TRUNCATION_FACTOR);
+    }
 }

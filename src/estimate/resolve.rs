@@ -8,7 +8,8 @@ use super::acceleration::FittedAxis;
 use super::bias::sensor_axes_known;
 use super::blocks::{jackknife_variance, MIN_BLOCKS};
 use super::bound::{
-    along, forward_covariance, lateral_variance, norm_quantile_95, student_factor, Z_95,
+    along, forward_covariance, lateral_variance, norm_quantile_95, student_factor,
+    truncation_factor, Z_95,
 };
 use super::evidence::Evidence;
 use super::remount::braking_split;
@@ -197,13 +198,23 @@ fn forward(ev: &Evidence, s: &Settings, fit: Option<FittedAxis>) -> Option<Forwa
     // The fit over every speed change holds the brakings too, and far more: it replaces the
     // braking consensus once it agrees with it (the consensus still guards rigidity).
     let mut disagreement = Matrix3::zeros();
-    if let Some(fit) = fit {
-        if fit.x_sf.angle(&out.x).to_degrees() <= FIT_AGREEMENT_DEG {
+    match fit.filter(|fit| fit.x_sf.angle(&out.x).to_degrees() <= FIT_AGREEMENT_DEG) {
+        Some(fit) => {
+            // Against the brakings' scatter as observed (the narrower one): a noisy set of
+            // brakings shall not excuse the fit's own errors.
             disagreement = unexplained_disagreement(&fit.x_sf, &out);
             out.x = fit.x_sf;
             out.covariance = fit.covariance;
             out.brakings = fit.blocks;
         }
+        None if ev.brakings.len() >= 3 => {
+            // The consensus is the answer; the outlier cone cut its scatter's tails
+            // (`solve::forward_axis`): widen the scatter back.
+            let kept = ev.brakings.iter().zip(&f.outlier).filter(|(_, o)| !**o);
+            let angles = kept.map(|(b, _)| (-b.deceleration_sf).angle(&f.x_sf).to_degrees());
+            out.covariance *= truncation_factor(angles, s.braking_outlier_cone_deg);
+        }
+        None => {}
     }
     combine_slopes(ev, s, &mut out);
     let project = Matrix3::identity() - out.x * out.x.transpose();
