@@ -9,9 +9,10 @@
 //!
 //! - About bike y (the forward axis tilting up or down) and about bike z (turning left or right):
 //!   from the brakings' tangent residuals around the consensus (widened back for the tails the
-//!   outlier cone cut, [`truncation_factor`], when the consensus is the answer), combined with the constant-speed
-//!   regression's axis when it is used; for the fit over every speed change, its jackknife, widened
-//!   by its disagreement with the brakings beyond their 95 % bound (`resolve.rs`).
+//!   outlier cone cut, [`truncation_factor`], when the consensus is the answer), combined with the
+//!   constant-speed regression's axis when it is used; for the fit over every speed change, its
+//!   jackknife, widened by its disagreement with the brakings beyond their 95 % bound
+//!   (`resolve.rs`).
 //! - About bike x (the lateral axis rolling): from the sway windows' off-diagonal terms in the
 //!   eigenbasis of the sway matrix, `σ² = Σ (e_maxᵀ S_k e_min)² / (λ_max − λ_min)²`.
 
