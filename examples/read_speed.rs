@@ -2,10 +2,13 @@
 //! `cargo run --release --example read_speed`
 
 use std::time::Instant;
-use veloframe::read::{read_ride, write_canonical_csv, CanonicalCsvReader};
+use veloframe::read::{read_ride, write_canonical_csv, CanonicalCsvReader, PushReader};
 
 #[path = "support/synthetic.rs"]
 mod synthetic;
+
+/// The pieces the dashboard's worker parses a file in (`PARSE_PIECE_BYTES` in www/worker.js).
+const PIECE_BYTES: usize = 4 << 20;
 
 fn main() {
     let rows = 360_000usize;
@@ -24,6 +27,7 @@ fn main() {
 
     let mut best_read = f64::INFINITY;
     let mut best_stream = f64::INFINITY;
+    let mut best_pieces = f64::INFINITY;
     for _ in 0..3 {
         let start = Instant::now();
         let ride = read_ride(&bytes, "bench.csv").expect("valid file");
@@ -34,6 +38,14 @@ fn main() {
         let n = reader.filter(Result::is_ok).count();
         best_stream = best_stream.min(start.elapsed().as_secs_f64());
         assert_eq!(n, rows);
+        let start = Instant::now();
+        let mut reader = PushReader::with_expected_bytes("bench.csv", bytes.len());
+        bytes
+            .chunks(PIECE_BYTES)
+            .for_each(|piece| reader.push(piece));
+        let ride = reader.finish().expect("valid file");
+        best_pieces = best_pieces.min(start.elapsed().as_secs_f64());
+        assert_eq!(ride.samples, samples);
     }
     println!(
         "read_ride (best of 3): {:.3} s, {:.0} MB/s, {:.1} M rows/s",
@@ -45,6 +57,13 @@ fn main() {
         "CanonicalCsvReader streaming (best of 3): {:.3} s, {:.0} MB/s",
         best_stream,
         mb / best_stream
+    );
+
+    println!(
+        "PushReader, {} MiB pieces (the dashboard's read; best of 3): {:.3} s, {:.0} MB/s",
+        PIECE_BYTES >> 20,
+        best_pieces,
+        mb / best_pieces
     );
 
     // The dialect path (delimiter, units, column names), on the same data tab-separated.

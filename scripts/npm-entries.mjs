@@ -10,7 +10,7 @@ import { join } from "node:path";
 /** What the estimator entry `veloframe` re-exports from its wasm-bindgen module. */
 const ESTIMATOR = ["Estimator", "applyCalibration", "checkSettings", "defaultSettings", "version"];
 /** What `veloframe/full` adds: the pages' classes and the simulator. */
-const FULL = [...ESTIMATOR, "Session", "LiveSession", "scenarioNames", "simulateRide"];
+const FULL = [...ESTIMATOR, "Session", "SessionReader", "LiveSession", "scenarioNames", "simulateRide"];
 /** The generated types both entries re-export. */
 const TYPES = ["Calibration", "Columns", "Estimate", "RideData", "Settings"];
 
@@ -32,7 +32,7 @@ const ENTRIES = [
     wasm: "wasm-full",
     exports: FULL,
     browser: `// \`veloframe/full\` for browsers and bundlers: everything \`veloframe\` has, plus the ride simulator
-// (\`simulateRide\`, \`scenarioNames\`) and the classes veloframe's own pages use (\`Session\` for the
+// (\`simulateRide\`, \`scenarioNames\`) and the classes veloframe's own pages use (\`Session\` and \`SessionReader\` for the
 // dashboard, \`LiveSession\` for the live page), in a larger wasm module
 // (\`wasm-full/veloframe_bg.wasm\`). Call \`await init()\` once before anything else.`,
     node: `// The package's entry for Node: the same API as full.js (with the simulator and the pages'

@@ -1,11 +1,14 @@
 //! Speed changes no result: the streaming, parallel canonical reader (and `veloframe estimate`,
 //! which uses it) gives exactly what a sequential whole-file read gives — the same samples, the
 //! same warnings, the same errors and byte-identical `--json` — on several rides, with chunk
-//! sizes that cut lines everywhere.
+//! sizes that cut lines everywhere; and so does a file given piece by piece (`PushReader`, the
+//! dashboard's read), on those rides and every fixture.
 
 use std::process::Command;
 
-use veloframe::read::{read_ride, stream_ride, write_canonical_csv, RideSummary, StreamOptions};
+use veloframe::read::{
+    read_ride, stream_ride, write_canonical_csv, PushReader, RideSummary, StreamOptions,
+};
 use veloframe::{report, sim, Estimator, Sample, Settings};
 
 fn simulated_csv(scenario: &str, seed: u64, duration_s: f64) -> Vec<u8> {
@@ -189,5 +192,66 @@ fn a_read_error_in_the_middle_is_an_io_error_naming_the_file() {
             },
             "{threads} threads"
         );
+    }
+}
+
+/// The ride read from pieces of `piece` bytes (the last one shorter).
+fn pushed(bytes: &[u8], name: &str, piece: usize) -> veloframe::Result<veloframe::read::Ride> {
+    let mut reader = PushReader::with_expected_bytes(name, bytes.len());
+    for part in bytes.chunks(piece) {
+        reader.push(part);
+    }
+    reader.finish()
+}
+
+#[test]
+fn a_file_given_in_pieces_reads_what_the_whole_file_reads() {
+    let mut files: Vec<(String, Vec<u8>)> = rides()
+        .into_iter()
+        .map(|(name, bytes)| (format!("{name}.csv"), bytes))
+        .collect();
+    let data = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data");
+    for entry in std::fs::read_dir(&data).unwrap() {
+        let path = entry.unwrap().path();
+        if path.is_file() && path.extension().is_some_and(|e| e != "md") {
+            let name = path.file_name().unwrap().to_string_lossy().into_owned();
+            files.push((name, std::fs::read(&path).unwrap()));
+        }
+    }
+    assert!(files.len() >= 10, "{} files", files.len());
+    for (name, bytes) in &files {
+        let whole = read_ride(bytes, name);
+        for piece in [1, 3, 1000, 65_535, 65_537, 1 << 20, bytes.len().max(1)] {
+            if piece == 1 && bytes.len() > 300_000 {
+                continue;
+            }
+            assert!(
+                pushed(bytes, name, piece) == whole,
+                "{name}, pieces of {piece} bytes"
+            );
+        }
+    }
+}
+
+#[test]
+fn a_file_given_in_pieces_fails_as_the_whole_file_fails() {
+    let header = "time_s,acc_x_mps2,acc_y_mps2,acc_z_mps2,gyro_x_dps,gyro_y_dps,gyro_z_dps\n";
+    let cases = [
+        format!("{header}{}", "1,x,0,9.81,0,0,0\n".repeat(5000)),
+        format!("{header}{}", "#\n".repeat(40_000)),
+        format!(
+            "time_s,acc_x_mps2,acc_y_mps2\n{}",
+            "0,0,9.81\n".repeat(10_000)
+        ),
+        String::new(),
+        " \n\n".into(),
+    ];
+    for text in cases {
+        let whole = read_ride(text.as_bytes(), "ride.csv").unwrap_err();
+        for piece in [1, 4096, 70_000] {
+            let error = pushed(text.as_bytes(), "ride.csv", piece).unwrap_err();
+            let start = &text[..text.len().min(40)];
+            assert_eq!(error, whole, "pieces of {piece}: {start}");
+        }
     }
 }

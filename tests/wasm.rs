@@ -168,6 +168,47 @@ fn exports_are_versioned_json_and_one_csv_row_per_sample() {
     assert_eq!(back.sample_count(), s.sample_count());
 }
 
+/// `info()` and the estimate of a session, as JSON text.
+fn read_and_estimated(mut s: Session) -> (String, String) {
+    s.start(JsValue::UNDEFINED).unwrap();
+    s.feed(usize::MAX).unwrap();
+    let text = |v: JsValue| String::from(JSON::stringify(&v).unwrap());
+    (text(s.info().unwrap()), text(s.estimate().unwrap()))
+}
+
+#[wasm_bindgen_test]
+fn a_file_read_in_pieces_is_the_session_of_the_whole_file() {
+    let raw = Session::simulate("stop_and_go", 4, 300.0)
+        .unwrap()
+        .ride_csv()
+        .unwrap();
+    let mut lines: Vec<String> = raw.lines().map(str::to_string).collect();
+    let (time, rest) = lines[10].split_once(',').unwrap();
+    lines[10] = format!("{time},x{}", &rest[rest.find(',').unwrap()..]);
+    let text = format!("# pieces\n{}\n", lines.join("\n"));
+    let whole = Session::read(vec!["ride.csv".into()], vec![bytes(&text)]).unwrap();
+    let expected = read_and_estimated(whole);
+    assert!(expected.0.contains("bad_number"), "{}", expected.0);
+    for piece in [1000, 65_537, text.len()] {
+        let mut reader = wasm::SessionReader::new("ride.csv", text.len());
+        for part in text.as_bytes().chunks(piece) {
+            reader.push(part);
+        }
+        let pieces = read_and_estimated(reader.session().unwrap());
+        assert_eq!(pieces, expected, "pieces of {piece} bytes");
+    }
+    // A header without a required column: the whole file's error.
+    let mut reader = wasm::SessionReader::new("short.csv", 0);
+    let bad = format!("time_s,acc_x_mps2\n{}", "0,1\n".repeat(40_000));
+    bad.as_bytes().chunks(4096).for_each(|p| reader.push(p));
+    let whole = Session::read(vec!["short.csv".into()], vec![bytes(&bad)])
+        .err()
+        .unwrap();
+    let (is_error, message) = is_js_error(reader.session().err().unwrap());
+    assert!(is_error && message.contains("short.csv"), "{message}");
+    assert_eq!((is_error, message), is_js_error(whole));
+}
+
 #[wasm_bindgen_test]
 fn the_streaming_estimator_gives_the_sessions_estimate_and_names_bad_channels() {
     let ride = wasm::simulate_ride("commute_hills", 11, 600.0).unwrap();

@@ -178,6 +178,7 @@ function showError(text) {
 const PHASES = {
   simulating: "Simulating the demo ride",
   reading: "Reading the file",
+  parsing: "Parsing the file",
   estimating: "Estimating the mounting",
 };
 function showProgress({ phase, done, total, unit }) {

@@ -7,7 +7,7 @@
 //   "demo"     {scenario, seed, duration_s, settings}  simulate a ride in wasm and analyse it
 //   "files"    {files: [{name, bytes: ArrayBuffer|Blob}], settings, summary?, plots?}  read ride
 //              files and analyse them. A Blob (a File) is read here, with "reading" progress in
-//              bytes ({unit: "bytes"}). summary: true (the batch table) answers with only
+//              bytes ({unit: "bytes"}), then "parsing" progress in bytes. summary: true (the batch table) answers with only
 //              {info, estimate} and keeps no ride; plots: false leaves the plot columns, events,
 //              history and convergence to a later "plots" request with details: true, so the
 //              page can show the result card first ("demo" too).
@@ -17,7 +17,14 @@
 //   "export"   {what: "calibration"|"csv"|"ride"} calibration JSON, bike-frame CSV, or the ride
 //              as read (sensor frame) as canonical CSV
 // Worker → page: {id, type: "ready"|"progress"|"result"|"plots"|"spectrum"|"export"|"error", ...}
-import { init, Session, defaultSettings, scenarioNames, version } from "./pkg/full.js";
+import {
+  init,
+  Session,
+  SessionReader,
+  defaultSettings,
+  scenarioNames,
+  version,
+} from "./pkg/full.js";
 
 const ready = init();
 let session = null;
@@ -172,6 +179,24 @@ async function fileBytes(id, files) {
   return out;
 }
 
+/**
+ * One file is parsed in pieces of this size, with "parsing" progress after each (a 1-hour ride is
+ * 12 pieces): the same session as one `Session.read`, which shows nothing while it parses.
+ */
+const PARSE_PIECE_BYTES = 4 << 20;
+
+/** One file's bytes into a session, piece by piece, posting "parsing" progress in bytes. */
+function parsePieces(id, name, bytes) {
+  const reader = new SessionReader(name, bytes.length);
+  const total = bytes.length;
+  for (let at = 0; at < total; at += PARSE_PIECE_BYTES) {
+    reader.push(bytes.subarray(at, at + PARSE_PIECE_BYTES));
+    const done = Math.min(total, at + PARSE_PIECE_BYTES);
+    postMessage({ id, type: "progress", phase: "parsing", done, total, unit: "bytes" });
+  }
+  return reader.session();
+}
+
 onmessage = async ({ data: msg }) => {
   const started = performance.now();
   try {
@@ -198,7 +223,8 @@ onmessage = async ({ data: msg }) => {
         const bytes = await fileBytes(msg.id, msg.files);
         const load_ms = performance.now() - t;
         t = performance.now();
-        const next = Session.read(names, bytes);
+        const next =
+          bytes.length === 1 ? parsePieces(msg.id, names[0], bytes[0]) : Session.read(names, bytes);
         const timings = { load_ms, read_ms: performance.now() - t };
         session?.free();
         session = next;

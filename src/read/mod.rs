@@ -2,11 +2,13 @@
 //! (phyphox, Sensor Logger), FIT files from bike computers, and ZIPs of exports.
 //!
 //! Entry points: [`read_ride`] (one file, format sniffed), [`read_ride_files`] (the files of a
-//! multi-file export), [`write_canonical_csv`] and the streaming [`CanonicalCsvReader`].
+//! multi-file export), [`write_canonical_csv`], the streaming [`CanonicalCsvReader`] and [`stream_ride`], and
+//! [`PushReader`] (a file given piece by piece).
 //! Everything works on bytes in memory (no filesystem), so it runs unchanged in the browser.
 //!
 //! Files (one concept each): `dispatch` (whole files, format sniffed) → `canonical` /
-//! `canonical_reader` / `parallel` / `stream` (the canonical CSV, streamed on one or more cores) ·
+//! `canonical_reader` / `parallel` / `stream` (the canonical CSV, streamed on one or more cores) /
+//! `push` (a file given in pieces) ·
 //! `dialect` → `table_layout` → `table_rows` → `table_units` (other CSVs: header → layout → rows →
 //! units) → `merge` (streams onto one timeline) · `fit` · `check` (per-sample checks) · `ride` (the
 //! result). Limits live in [`crate::limits`], warnings in [`crate::error::Warning`].
@@ -26,6 +28,7 @@ mod fit;
 mod merge;
 mod number;
 mod parallel;
+mod push;
 mod ride;
 mod sniff;
 mod stream;
@@ -39,6 +42,7 @@ pub use canonical_reader::CanonicalCsvReader;
 pub use canonical_write::write_canonical_csv;
 pub use columns::{MAX_LINE_BYTES, OPTIONAL_COLUMNS, REQUIRED_COLUMNS};
 pub use dispatch::{read_ride, read_ride_files, MAX_ZIP_UNPACKED_BYTES};
+pub use push::PushReader;
 pub use ride::{Channels, Ride, RideSummary};
 pub use stream::{stream_ride, StreamOptions};
 /// The dialect reader's cell splitting, public for `examples/dialect_split_speed.rs` only.

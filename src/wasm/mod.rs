@@ -11,7 +11,8 @@
 //!
 //! - `estimator`: the streaming `Estimator` of the npm package (`push(columns)`, `estimate()`);
 //! - `ride`: `readRideBytes` (the package's `readRide`), `applyCalibration`;
-//! - `session` (feature `www`): the dashboard's `Session` (a whole ride, plots, spectra, exports);
+//! - `session` (feature `www`): the dashboard's `Session` (a whole ride, plots, spectra, exports)
+//!   and `SessionReader` (a file read into a `Session` piece by piece);
 //! - `live` (feature `www`): the live page's `LiveSession`;
 //! - `sim` (feature `sim`): `scenarioNames`, `simulateRide`.
 //!
@@ -38,7 +39,7 @@ pub use estimator::StreamingEstimator;
 pub use live::LiveSession;
 pub use ride::{apply_calibration, read_ride_bytes};
 #[cfg(feature = "www")]
-pub use session::Session;
+pub use session::{Session, SessionReader};
 #[cfg(feature = "sim")]
 pub use sim::{scenario_names, simulate_ride};
 

@@ -7,6 +7,7 @@ use wasm_bindgen::prelude::*;
 
 use crate::analysis::{self, Calibration, Columns, SparseSeries};
 use crate::estimate::{Estimator, Settings};
+use crate::read::{PushReader, Ride};
 use crate::{Error, Sample, Warning};
 
 use super::{canonical_csv, estimator_from_js, ride::read_files, set_key, to_js};
@@ -56,6 +57,12 @@ fn float_arrays<'a>(arrays: impl IntoIterator<Item = &'a [f64]>) -> Array {
 }
 
 impl Session {
+    fn from_ride(ride: Ride) -> crate::Result<Session> {
+        let mut session = Session::new(ride.samples, ride.source_name, ride.format)?;
+        session.warnings = ride.warnings;
+        Ok(session)
+    }
+
     fn new(samples: Vec<Sample>, source_name: String, format: String) -> crate::Result<Session> {
         if samples.is_empty() {
             return Err(Error::InvalidArgument(format!(
@@ -140,10 +147,7 @@ impl Session {
     /// `names[i]` is the file name of `files[i]`. A file that cannot be read gives an `Error`
     /// saying which file, line and column.
     pub fn read(names: Vec<String>, files: Vec<Uint8Array>) -> Result<Session, JsError> {
-        let ride = read_files(names, files)?;
-        let mut session = Session::new(ride.samples, ride.source_name, ride.format)?;
-        session.warnings = ride.warnings;
-        Ok(session)
+        Ok(Session::from_ride(read_files(names, files)?)?)
     }
 
     /// Simulates a ride of the named scenario (see `scenarioNames()`), with its truth kept for
@@ -361,5 +365,37 @@ impl Session {
             &self.samples,
             &c,
         ))?)
+    }
+}
+
+/// One ride file given piece by piece (`push` each piece in order, then `session()`), so that the
+/// page can show how far the parse has got; the canonical CSV is parsed as the pieces come, and
+/// the file is never copied whole into the module. The session is the one `Session.read` gives
+/// for the whole file.
+#[wasm_bindgen]
+pub struct SessionReader {
+    reader: PushReader,
+}
+
+#[wasm_bindgen]
+impl SessionReader {
+    /// A reader for the file called `name` (the name errors and warnings give) of `size_bytes`
+    /// bytes (0 if unknown).
+    #[wasm_bindgen(constructor)]
+    pub fn new(name: &str, size_bytes: usize) -> SessionReader {
+        SessionReader {
+            reader: PushReader::with_expected_bytes(name, size_bytes),
+        }
+    }
+
+    /// Takes the next piece of the file.
+    pub fn push(&mut self, bytes: &[u8]) {
+        self.reader.push(bytes);
+    }
+
+    /// After the last piece: the session, or the `Error` `Session.read` gives for the whole file
+    /// (this reader is used up either way).
+    pub fn session(self) -> Result<Session, JsError> {
+        Ok(Session::from_ride(self.reader.finish()?)?)
     }
 }

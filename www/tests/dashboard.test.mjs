@@ -58,6 +58,15 @@ test("an uploaded simulated ride gives the truth's mounting within tolerance", a
   const ride = await simulatedCsv("commute_hills", 11, 600);
   const page = await openPage(env.browser, `${env.url}?demo=0`);
   assert.equal(await settled(page), "idle");
+  await page.evaluate(() => {
+    const seen = (window.statusSeen = []);
+    const status = document.getElementById("status");
+    new MutationObserver(() => seen.push(status.textContent)).observe(status, {
+      childList: true,
+      characterData: true,
+      subtree: true,
+    });
+  });
   await page.locator("#file").setInputFiles({
     name: "commute-seed11.csv",
     mimeType: "text/csv",
@@ -75,6 +84,10 @@ test("an uploaded simulated ride gives the truth's mounting within tolerance", a
   );
   const est = await page.evaluate(() => window.veloframe.result.estimate);
   assert.equal(await page.evaluate(() => window.veloframe.result.info.samples), ride.samples);
+  // The file (7.7 MB: two 4 MiB pieces) shows how far its parse has got, not only its end.
+  const seen = await page.evaluate(() => window.statusSeen);
+  const parsed = seen.map((t) => /^Parsing the file: (\d+) % of/.exec(t)?.[1]).filter(Boolean);
+  assert.ok(parsed.length >= 2 && Number(parsed[0]) < 100, `status lines: ${seen.join(" | ")}`);
   assert.ok(est.rotation_sf_to_bf, `no mounting: ${est.reasons.join("; ")}`);
   const error = geodesicDeg(est.rotation_sf_to_bf, ride.truth.rotation_sf_to_bf);
   assert.ok(error < MOUNTING_TOLERANCE_DEG, `mounting error ${error.toFixed(2)}°`);
