@@ -10,7 +10,14 @@ import { join } from "node:path";
 /** What the estimator entry `veloframe` re-exports from its wasm-bindgen module. */
 const ESTIMATOR = ["Estimator", "applyCalibration", "checkSettings", "defaultSettings", "version"];
 /** What `veloframe/full` adds: the pages' classes and the simulator. */
-const FULL = [...ESTIMATOR, "Session", "SessionReader", "LiveSession", "scenarioNames", "simulateRide"];
+const FULL = [
+  ...ESTIMATOR,
+  "Session",
+  "SessionReader",
+  "LiveSession",
+  "scenarioNames",
+  "simulateRide",
+];
 /** The generated types both entries re-export. */
 const TYPES = ["Calibration", "Columns", "Estimate", "RideData", "Settings"];
 
