@@ -46,13 +46,55 @@ fn estimate_ride(
     options: &StreamOptions,
 ) -> Result<(RideSummary, Estimate), Error> {
     let mut estimator = Estimator::new(settings.clone())?;
-    let mut sink = |sample: &veloframe::Sample| estimator.update(sample);
-    let summary = if path == "-" {
-        stream_ride(std::io::stdin(), "stdin", options, &mut sink)?
-    } else {
-        stream_ride(open_file(path)?, &file_name(path), options, &mut sink)?
+    let read = |sink: &mut dyn FnMut(&veloframe::Sample)| {
+        if path == "-" {
+            stream_ride(std::io::stdin(), "stdin", options, sink)
+        } else {
+            stream_ride(open_file(path)?, &file_name(path), options, sink)
+        }
     };
+    if options.threads <= 1 {
+        let summary = read(&mut |sample| estimator.update(sample))?;
+        return Ok((summary, estimator.estimate()));
+    }
+    let summary = estimate_beside(&mut estimator, read)?;
     Ok((summary, estimator.estimate()))
+}
+
+/// Samples handed to the estimator's thread at a time.
+const BATCH_SAMPLES: usize = 4096;
+
+/// Runs `read` on this thread and the estimator on another, the samples passed in batches (in
+/// order: the estimate is the one-thread estimate), so that the reader's own work (its checks, the
+/// line order) and the estimator's share the cores with the parser threads.
+fn estimate_beside<R>(estimator: &mut Estimator, read: R) -> Result<RideSummary, Error>
+where
+    R: FnOnce(&mut dyn FnMut(&veloframe::Sample)) -> Result<RideSummary, Error>,
+{
+    let (full_tx, full_rx) = mpsc::sync_channel::<Vec<veloframe::Sample>>(4);
+    let (empty_tx, empty_rx) = mpsc::channel::<Vec<veloframe::Sample>>();
+    std::thread::scope(|scope| {
+        scope.spawn(move || {
+            for batch in full_rx {
+                estimator.update_batch(&batch);
+                let _ = empty_tx.send(batch);
+            }
+        });
+        let mut batch = Vec::with_capacity(BATCH_SAMPLES);
+        let summary = read(&mut |sample| {
+            batch.push(*sample);
+            if batch.len() == BATCH_SAMPLES {
+                let mut next = empty_rx
+                    .try_recv()
+                    .unwrap_or_else(|_| Vec::with_capacity(BATCH_SAMPLES));
+                next.clear();
+                let _ = full_tx.send(std::mem::replace(&mut batch, next));
+            }
+        });
+        let _ = full_tx.send(batch);
+        drop(full_tx);
+        summary
+    })
 }
 
 /// [`estimate_ride`], with a panic (a bug) turned into that ride's error so the batch goes on.
