@@ -118,11 +118,17 @@ fn remount_unseen_by_brakings_is_no_confident_answer() {
 /// 0.71° and a bias 0.015 g off. The disagreement beyond the brakings' bound now widens the bound.
 #[test]
 fn a_fit_the_brakings_contradict_is_not_a_confident_answer() {
-    let ride = variant_ride("flat", "ramps", 1, 900.0);
+    bounded_estimate("flat", "ramps", 1);
+}
+
+/// The estimate of a 15-minute ride of this variant, checked to be within its 95 % bound.
+fn bounded_estimate(scenario: &str, variant: &str, seed: u64) -> Estimate {
+    let ride = variant_ride(scenario, variant, seed, 900.0);
     let est = estimate(&ride);
     let err = orientation_error_deg(&est, &ride);
     let bound = est.orientation_bound_95_deg.expect("a bound");
     assert!(err <= bound, "error {err}° beyond the bound {bound}°");
+    est
 }
 
 /// Heavy white vibration (the `white_vibration` model, seed 2 of the accuracy benchmark) spreads
@@ -131,13 +137,9 @@ fn a_fit_the_brakings_contradict_is_not_a_confident_answer() {
 /// scatter back to the whole one's (`bound::truncation_factor`).
 #[test]
 fn brakings_cut_by_the_outlier_cone_do_not_narrow_the_bound() {
-    let ride = variant_ride("flat", "white_vibration", 2, 900.0);
-    let est = estimate(&ride);
-    let err = orientation_error_deg(&est, &ride);
-    let bound = est.orientation_bound_95_deg.expect("a bound");
+    let est = bounded_estimate("flat", "white_vibration", 2);
     let outliers = est.events.rejections.get(&Rejection::BrakingOutlier);
     assert!(outliers.is_some_and(|&n| n >= 3), "{:?}", est.events);
-    assert!(err <= bound, "error {err}° beyond the bound {bound}°");
 }
 
 /// A GPS speedometer lags: the estimator finds a lag near the drawn one (seed 2: 1.41 s drawn,
