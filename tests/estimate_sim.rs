@@ -142,6 +142,28 @@ fn brakings_cut_by_the_outlier_cone_do_not_narrow_the_bound() {
     assert!(outliers.is_some_and(|&n| n >= 3), "{:?}", est.events);
 }
 
+/// Rider-driven sway (the `rider_sway` model, seed 7 of the accuracy benchmark) moves roll and
+/// steer-yaw together, so the forward axis's own error turns the lateral axis about bike x: the
+/// ride said `calibrated`, 0.72° off about x with a 95 % bound about x of 0.37°. The forward axis's
+/// uncertainty is now carried into the roll's bound (`resolve::roll_from_forward`).
+#[test]
+fn the_forward_axis_uncertainty_reaches_the_roll_bound() {
+    let ride = variant_ride("flat", "rider_sway", 7, 900.0);
+    let est = estimate(&ride);
+    let e = from_rows(est.rotation_sf_to_bf.expect("an orientation")).expect("rotation");
+    let t = from_rows(ride.truth.rotation_sf_to_bf).expect("rotation");
+    let about_x_deg = (e * t.inverse()).scaled_axis().x.to_degrees().abs();
+    let bound_x_deg = est.orientation_bound_95_axes_deg.expect("bounds")[0];
+    assert!(
+        about_x_deg > 0.5,
+        "{about_x_deg}° about x: not the case this test is for"
+    );
+    assert!(
+        about_x_deg <= bound_x_deg,
+        "{about_x_deg}° about x beyond {bound_x_deg}°"
+    );
+}
+
 /// A GPS speedometer lags: the estimator finds a lag near the drawn one (seed 2: 1.41 s drawn,
 /// 1.0 s found — the fit's lags come in 0.25-s steps and a fix is itself a smoothed speed). The
 /// lag is chosen again as spans arrive: a choice that stopped following the fit would stay 0.

@@ -14,7 +14,8 @@
 //!   jackknife, widened by its disagreement with the brakings beyond their 95 % bound
 //!   (`resolve.rs`).
 //! - About bike x (the lateral axis rolling): from the sway windows' off-diagonal terms in the
-//!   eigenbasis of the sway matrix, `σ² = Σ (e_maxᵀ S_k e_min)² / (λ_max − λ_min)²`.
+//!   eigenbasis of the sway matrix, `σ² = Σ (e_maxᵀ S_k e_min)² / (λ_max − λ_min)²`, plus the
+//!   forward axis's covariance carried through the roll's gradient (`resolve.rs`).
 
 use nalgebra::{Matrix3, SMatrix, SVector};
 

@@ -335,17 +335,70 @@ fn orientation(ev: &Evidence, ctx: &Context, fwd: &Forward, sol: &mut Solution) 
         let roll = (!assume)
             .then(|| three_d.map(|(r3, _)| roll_sigma(ev, ctx, &r3)))
             .flatten();
-        bounds(sol, ev, ctx, fwd, &r, roll.unwrap_or(0.0), assume);
+        let roll = Roll {
+            sway_rad: roll.unwrap_or(0.0),
+            from_forward_rad2: 0.0,
+        };
+        bounds(sol, ev, ctx, fwd, &r, roll, assume);
     } else if let Some((r, u)) = three_d {
         sol.rotation = Some(r);
         sol.uncertainty_deg = Some(x_u.hypot(u));
         let roll = if s.method == Method::Robust {
-            roll_sigma(ev, ctx, &r)
+            Roll {
+                sway_rad: roll_sigma(ev, ctx, &r),
+                from_forward_rad2: roll_from_forward(ev, ctx, fwd, &r),
+            }
         } else {
-            u.to_radians()
+            Roll {
+                sway_rad: u.to_radians(),
+                from_forward_rad2: 0.0,
+            }
         };
         bounds(sol, ev, ctx, fwd, &r, roll, false);
     }
+}
+
+/// What the roll about bike x is uncertain by.
+struct Roll {
+    /// 1σ from the sway windows, rad.
+    sway_rad: f64,
+    /// Variance the forward axis's own uncertainty adds, rad² ([`roll_from_forward`]).
+    from_forward_rad2: f64,
+}
+
+/// Variance (rad²) the forward axis's uncertainty adds to the roll about bike x. The lateral axis
+/// is the sway's quietest direction ⊥ x, so where roll and steer-yaw move together (the sway
+/// matrix's x–z term), a forward axis turned by δ turns the lateral axis about x by k·δ. The
+/// gradient of the roll with the forward axis is taken from the sway matrix by finite
+/// differences, and the forward axis's covariance carried through it: `gᵀ C g`.
+fn roll_from_forward(ev: &Evidence, ctx: &Context, fwd: &Forward, r: &Rotation3<f64>) -> f64 {
+    const STEP_RAD: f64 = 1e-4;
+    let m = r.matrix();
+    let (x, y, z) = (
+        m.row(0).transpose(),
+        m.row(1).transpose(),
+        m.row(2).transpose(),
+    );
+    let roll_with = |x_moved: Vec3| {
+        let (y_moved, _) =
+            lateral_axis_from_sway(&x_moved, &ev.sway_matrix, ev.sway_windows, &ctx.gravity_sf)?;
+        let y_moved = if y_moved.dot(&y) < 0.0 {
+            -y_moved
+        } else {
+            y_moved
+        };
+        Some(y_moved.dot(&z).atan2(y_moved.dot(&y)))
+    };
+    let slopes = roll_with(x).and_then(|base| {
+        let along_y = roll_with((x + y * STEP_RAD).normalize())?;
+        let along_z = roll_with((x + z * STEP_RAD).normalize())?;
+        Some(((along_y - base) / STEP_RAD, (along_z - base) / STEP_RAD))
+    });
+    let Some((dy, dz)) = slopes.filter(|(a, b)| a.is_finite() && b.is_finite()) else {
+        return 0.0;
+    };
+    let g = y * dy + z * dz;
+    along(&fwd.covariance, &g)
 }
 
 fn paper_lateral_spread(ev: &Evidence) -> f64 {
@@ -397,7 +450,7 @@ fn bounds(
     ctx: &Context,
     fwd: &Forward,
     r: &Rotation3<f64>,
-    roll_sigma_rad: f64,
+    roll: Roll,
     assume_2d: bool,
 ) {
     let m = r.matrix();
@@ -417,8 +470,11 @@ fn bounds(
             variance_rad2.sqrt().to_degrees().hypot(floor) * student_factor(dof)
         }
     };
+    // The forward axis's share of the roll: its own units (brakings or the fit's blocks).
+    let roll_from_forward =
+        roll.from_forward_rad2.sqrt().to_degrees() * student_factor(braking_dof);
     let sigma = [
-        axis(roll_sigma_rad * roll_sigma_rad, sway_dof, assume_2d),
+        axis(roll.sway_rad * roll.sway_rad, sway_dof, assume_2d).hypot(roll_from_forward),
         axis(along(&fwd.covariance, &z), braking_dof, false),
         axis(along(&fwd.covariance, &y), braking_dof, assume_2d),
     ];
