@@ -7,10 +7,11 @@
 //   "demo"     {scenario, seed, duration_s, settings}  simulate a ride in wasm and analyse it
 //   "files"    {files: [{name, bytes: ArrayBuffer|Blob}], settings, summary?, plots?}  read ride
 //              files and analyse them. A Blob (a File) is read here, with "reading" progress in
-//              bytes ({unit: "bytes"}), then "parsing" progress in bytes. summary: true (the batch table) answers with only
-//              {info, estimate} and keeps no ride; plots: false leaves the plot columns, events,
-//              history and convergence to a later "plots" request with details: true, so the
-//              page can show the result card first ("demo" too).
+//              bytes ({unit: "bytes"}), then one file's "parsing" progress in bytes. summary: true
+//              (the batch table) answers with only {info, estimate} and keeps no ride;
+//              plots: false leaves the plot columns, events, history and convergence to a later
+//              "plots" request with details: true, so the page can show the result card first
+//              ("demo" too).
 //   "plots"    {x0, x1, buckets, details?} decimated columns for every time plot in [x0, x1];
 //              details: true adds {events, history, convergence}
 //   "spectrum" {window_start_s, window_s} gyroscope spectrum of one window

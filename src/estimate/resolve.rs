@@ -14,7 +14,7 @@ use super::bound::{
 use super::evidence::Evidence;
 use super::remount::braking_split;
 use super::solve::{
-    forward_axis, lateral_axis_from_sway, lateral_axis_paper, rotation_2d, rotation_3d,
+    angle_deg, forward_axis, lateral_axis_from_sway, lateral_axis_paper, rotation_2d, rotation_3d,
     tangent_basis, SwayPlane,
 };
 use super::status::Status;
@@ -211,7 +211,7 @@ fn forward(ev: &Evidence, s: &Settings, fit: Option<FittedAxis>) -> Option<Forwa
             // The consensus is the answer; the outlier cone cut its scatter's tails
             // (`solve::forward_axis`): widen the scatter back.
             let kept = ev.brakings.iter().zip(&f.outlier).filter(|(_, o)| !**o);
-            let angles = kept.map(|(b, _)| (-b.deceleration_sf).angle(&f.x_sf).to_degrees());
+            let angles = kept.map(|(b, _)| angle_deg(&b.deceleration_sf, &-f.x_sf));
             out.covariance *= truncation_factor(angles, s.braking_outlier_cone_deg);
         }
         None => {}

@@ -27,7 +27,8 @@ pub(crate) struct ForwardAxis {
     pub outlier: Vec<bool>,
 }
 
-fn angle_deg(a: &Vec3, b: &Vec3) -> f64 {
+/// The angle between two vectors, deg (atan2 of |a×b| and a·b: exact at small angles too).
+pub(crate) fn angle_deg(a: &Vec3, b: &Vec3) -> f64 {
     a.cross(b).norm().atan2(a.dot(b)).to_degrees()
 }
 

@@ -2,8 +2,8 @@
 //! (phyphox, Sensor Logger), FIT files from bike computers, and ZIPs of exports.
 //!
 //! Entry points: [`read_ride`] (one file, format sniffed), [`read_ride_files`] (the files of a
-//! multi-file export), [`write_canonical_csv`], the streaming [`CanonicalCsvReader`] and [`stream_ride`], and
-//! [`PushReader`] (a file given piece by piece).
+//! multi-file export), [`write_canonical_csv`], the streaming [`CanonicalCsvReader`] and
+//! [`stream_ride`], and [`PushReader`] (a file given piece by piece).
 //! Everything works on bytes in memory (no filesystem), so it runs unchanged in the browser.
 //!
 //! Files (one concept each): `dispatch` (whole files, format sniffed) → `canonical` /
