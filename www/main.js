@@ -83,7 +83,10 @@ function onWorkerMessage(msg) {
 let readyOnce = false;
 function onReady() {
   $("version").textContent = state.version ? `v${state.version}` : "";
-  if (readyOnce) return; // a restarted worker after Cancel
+  if (readyOnce) {
+    warmUp(); // a restarted worker after Cancel: the next ride is likely on its way
+    return;
+  }
   readyOnce = true;
   const sel = $("scenario");
   sel.replaceChildren(...state.scenarios.map((n) => new Option(n.replaceAll("_", " "), n)));
@@ -93,7 +96,17 @@ function onReady() {
   if (params.get("demo") === "0") {
     setStatus("Ready. Choose a ride file, or simulate a demo ride.");
     document.body.dataset.state = "idle";
+    warmUp();
   } else runDemo();
+}
+
+/** Without a demo ride, the worker runs its code once on a short ride while the page waits. */
+function warmUp() {
+  // Only an optimisation: a failure shows with the next ride. The reply is kept for the tests.
+  request("warm-up").then(
+    (reply) => (state.warmUp = reply),
+    () => {},
+  );
 }
 
 // ---------------------------------------------------------------- settings

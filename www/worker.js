@@ -17,7 +17,11 @@
 //   "spectrum" {window_start_s, window_s} gyroscope spectrum of one window
 //   "export"   {what: "calibration"|"csv"|"ride"} calibration JSON, bike-frame CSV, or the ride
 //              as read (sensor frame) as canonical CSV
-// Worker → page: {id, type: "ready"|"progress"|"result"|"plots"|"spectrum"|"export"|"error", ...}
+//   "warm-up"  {} while the page waits for a file: runs the reader and the estimator once on a
+//              short simulated ride so the browser optimises them before the first real ride
+//              (answers {ran: false} once a ride has been analysed)
+// Worker → page: {id, type: "ready"|"progress"|"result"|"plots"|"spectrum"|"export"|"warm-up"|
+//   "error", ...}
 import {
   init,
   Session,
@@ -84,6 +88,7 @@ function finishOnce(timings = {}) {
 
 /** The batch table's answer: what was read and the estimate; the ride is not kept. */
 function summarise(id, settings, started, timings) {
+  warmed = true;
   estimate(id, settings, timings);
   const info = session.info();
   const result = session.estimate();
@@ -110,6 +115,7 @@ function details() {
 
 function analyse(id, settings, started, timings = {}, withPlots = true) {
   finished = false;
+  warmed = true;
   estimate(id, settings, timings);
   const [t0, t1] = session.timeRange();
   let out = null;
@@ -198,6 +204,32 @@ function parsePieces(id, name, bytes) {
   return reader.session();
 }
 
+/**
+ * The browser runs a wasm function with its quick first-tier code until the function has run
+ * enough, then recompiles it, optimised, on background threads. The first ride read would pay for
+ * that (slower code, and the compiler competing for the cores), so a page that has no demo ride to
+ * run asks for a warm-up while it waits for a file: a ride of this length is simulated, written as
+ * canonical CSV, read, estimated and dropped. Skipped once any ride has been analysed here.
+ */
+const WARM_UP_S = 60;
+let warmed = false;
+
+function warmUp() {
+  if (warmed) return false;
+  warmed = true;
+  const ride = Session.simulate("commute_hills", 1n, WARM_UP_S);
+  const csv = new TextEncoder().encode(ride.rideCsv());
+  ride.free();
+  const reader = new SessionReader("warm-up.csv", csv.length);
+  reader.push(csv);
+  const warm = reader.session();
+  warm.start(defaultSettings());
+  while (warm.feed(CHUNK_SAMPLES) < warm.sampleCount());
+  warm.estimate();
+  warm.free();
+  return true;
+}
+
 onmessage = async ({ data: msg }) => {
   const started = performance.now();
   try {
@@ -231,6 +263,11 @@ onmessage = async ({ data: msg }) => {
         session = next;
         if (msg.summary) summarise(msg.id, msg.settings, started, timings);
         else analyse(msg.id, msg.settings, started, timings, msg.plots !== false);
+        break;
+      }
+      case "warm-up": {
+        const ran = warmUp();
+        postMessage({ id: msg.id, type: "warm-up", ran, ms: performance.now() - started });
         break;
       }
       case "plots": {

@@ -8,6 +8,7 @@ import {
   openPage,
   settled,
   simulatedCsv,
+  estimateInNode,
   geodesicDeg,
   ARTIFACTS,
   ROOT,
@@ -58,6 +59,8 @@ test("an uploaded simulated ride gives the truth's mounting within tolerance", a
   const ride = await simulatedCsv("commute_hills", 11, 600);
   const page = await openPage(env.browser, `${env.url}?demo=0`);
   assert.equal(await settled(page), "idle");
+  // Without a demo the worker warms up on a short ride first; that must leave nothing behind.
+  await page.waitForFunction(() => window.veloframe.warmUp?.ran === true);
   await page.evaluate(() => {
     const seen = (window.statusSeen = []);
     const status = document.getElementById("status");
@@ -84,6 +87,7 @@ test("an uploaded simulated ride gives the truth's mounting within tolerance", a
   );
   const est = await page.evaluate(() => window.veloframe.result.estimate);
   assert.equal(await page.evaluate(() => window.veloframe.result.info.samples), ride.samples);
+  assert.deepEqual(est, await estimateInNode("commute-seed11.csv", ride.csv));
   // The file (7.7 MB: two 4 MiB pieces) shows how far its parse has got, not only its end.
   const seen = await page.evaluate(() => window.statusSeen);
   const parsed = seen.map((t) => /^Parsing the file: (\d+) % of/.exec(t)?.[1]).filter(Boolean);

@@ -79,6 +79,17 @@ export async function simulatedCsv(scenario, seed, durationS) {
   return out;
 }
 
+/** The estimate of a ride file read and estimated in Node (default settings), as the page shows it. */
+export async function estimateInNode(name, text) {
+  const vf = await wasm();
+  const s = vf.Session.read([name], [new TextEncoder().encode(text)]);
+  s.start(vf.defaultSettings());
+  while (s.feed(1 << 20) < s.sampleCount());
+  const out = s.estimate();
+  s.free();
+  return out;
+}
+
 /** Geodesic angle between two rotation matrices (rows), degrees. */
 export function geodesicDeg(a, b) {
   // trace(aᵀ·b) = Σ a_ij b_ij
