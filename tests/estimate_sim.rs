@@ -116,6 +116,9 @@ fn remount_unseen_by_brakings_is_no_confident_answer() {
 /// grade changing within speed changes tilts the fit over every speed change, while the brakings,
 /// pitch-corrected each, point elsewhere; it said `calibrated`, 0.89° off with a 95 % bound of
 /// 0.71° and a bias 0.015 g off. The disagreement beyond the brakings' bound now widens the bound.
+/// The fit's pitch correction takes this ride's grade changes for a pitch against the road and
+/// moves the fit 0.06° toward the brakings: judged only for the corrected axis, the ride said
+/// `calibrated` 0.95° off with a bound of 0.88°; the axis as measured is judged too.
 #[test]
 fn a_fit_the_brakings_contradict_is_not_a_confident_answer() {
     bounded_estimate("flat", "ramps", 1);

@@ -161,7 +161,10 @@ const CHI2_1_95: f64 = 3.841;
 struct LagFit {
     total: Sums,
     blocks: Blocks<Sums>,
-    /// The spans slowing down (u < 0) and speeding up (u ≥ 0), for the nonlinearity check.
+    /// The spans slowing down (u < 0) and speeding up (u ≥ 0), for the nonlinearity check: as
+    /// measured, before the pitch is turned back ([`PitchReference`]). That correction assumes
+    /// the gyroscope's pitch since the reference is the frame's against the road; where the
+    /// halves disagreed before it, the bound keeps that disagreement.
     halves: [Sums; 2],
 }
 
@@ -172,17 +175,22 @@ pub(crate) struct FittedAxis {
     pub x_sf: Vec3,
     pub covariance: Matrix3<f64>,
     pub blocks: usize,
+    /// The axis of the spans as measured, before the pitch correction (same sign as `x_sf`).
+    pub measured_x_sf: Vec3,
 }
 
 impl LagFit {
-    /// Adds one span's regressors `p = (1, u, h, u²)` and mean specific force `m` (sensor frame).
-    fn add(&mut self, span: &Span, p: &Regressors, m: &Vec3) {
+    /// Adds one span's regressors `p = (1, u, h, u²)` and mean specific force, pitch turned back
+    /// (`m`) and as measured (`measured`), sensor frame.
+    fn add(&mut self, span: &Span, p: &Regressors, m: &Vec3, measured: &Vec3) {
         let mut one = Sums::default();
         one.push(p, m);
         self.total = self.total + one;
         self.blocks.add(span.start_s, &one);
+        let mut as_measured = Sums::default();
+        as_measured.push(p, measured);
         let half = usize::from(p[1] >= 0.0);
-        self.halves[half] = self.halves[half] + one;
+        self.halves[half] = self.halves[half] + as_measured;
     }
 
     /// Sum of squared residuals of the fit, (m/s²)².
@@ -208,11 +216,14 @@ impl LagFit {
             Some(jack) => (larger(&jack, &independent), self.blocks.len()),
             None => (independent, self.blocks.len().max(2)),
         };
-        let covariance = covariance + self.nonlinearity(&x);
+        let measured_x_sf = self.measured_axis(&x);
+        let moved = measured_x_sf - x * x.dot(&measured_x_sf);
+        let covariance = covariance + self.nonlinearity(&x) + moved * moved.transpose() / 4.0;
         Some(FittedAxis {
             x_sf: x,
             covariance,
             blocks,
+            measured_x_sf,
         })
     }
 
@@ -242,6 +253,21 @@ impl LagFit {
             };
             c + e * e.transpose() * systematic
         })
+    }
+
+    /// The axis of the spans as measured (the halves together), on the side of `x`; `x` itself
+    /// when it cannot be solved. The pitch correction takes the gyroscope's pitch since the last
+    /// steady span for the frame's against the road: right for a fork's dip, wrong for a change
+    /// of the road's grade (the frame pitches with the road, the deceleration with it). Half the
+    /// angle the correction moved the axis by is taken as its 1σ, along that move, and the
+    /// brakings judge both axes ([`super::resolve`]).
+    fn measured_axis(&self, x: &Vec3) -> Vec3 {
+        let measured = self.halves[0] + self.halves[1];
+        match measured.direction() {
+            Some(d) if d.dot(x) < 0.0 => -d,
+            Some(d) => d,
+            None => *x,
+        }
     }
 
     /// Delete-one-block jackknife covariance of the axis `x` (tangent plane, rad²).
@@ -274,12 +300,67 @@ pub(crate) const LAGS_S: [f64; 9] = [0.0, 0.25, 0.5, 0.75, 1.0, 1.25, 1.5, 1.75,
 /// 0: far beyond what the choice among eight lags gives by chance (p < 10⁻⁴ each).
 const LAG_EVIDENCE: f64 = 20.0;
 
-/// One span's accelerometer at one lag: mean specific force and mean rate (deg/s, bias removed),
-/// sensor frame.
+/// One span's accelerometer at one lag: mean specific force, mean rate (deg/s, bias removed) and
+/// mean attitude (deg, from the ride's start, bias removed), sensor frame.
 #[derive(Debug, Clone, Copy, Default)]
 pub(crate) struct LaggedMeans {
     pub specific_force_mps2: Vec3,
     pub rate_dps: Vec3,
+    pub attitude_deg: Vec3,
+}
+
+/// A span whose speed changes by at most this, m/s², is steady: the attitude the spans after it
+/// are pitched from (a fork's dip at that rate is below 0.2°).
+const STEADY_MPS2: f64 = 0.2;
+/// A steady span serves as the reference for the spans that start at most this long after it, s:
+/// longer than a braking, short enough that the gyroscope's bias error and the road's change of
+/// grade add little.
+const REFERENCE_MAX_AGE_S: f64 = 8.0;
+/// Most heading change since the reference for the pitch to be turned back, rad (2°).
+const MAX_TURN_RAD: f64 = 2.0 * std::f64::consts::PI / 180.0;
+
+/// The frame's pitch since the last steady span, as the gyroscope measured it: turned back out of
+/// a span's specific force, it removes a pitch that follows the speed changes (a fork diving
+/// under braking, a frame squatting), which would tilt the fitted axis up or down — the fit's
+/// regressors cannot tell such a pitch (braking only, or lagging) from the axis itself.
+#[derive(Debug, Clone, Copy, Default)]
+struct PitchReference {
+    /// The last steady span's end and its mean attitude, deg.
+    steady: Option<(f64, Vec3)>,
+}
+
+impl PitchReference {
+    /// The specific force `m` of a span seen from the reference attitude: the span's rotation
+    /// since the reference about the pitch axis (horizontal, ⊥ the span's acceleration `m` minus
+    /// gravity `gravity_sf`, as for a braking) turned back out of that acceleration. Turns and
+    /// roll do not move the specific force off the bike's axes; gravity's part only moves along
+    /// the forward axis, which changes the fit's length, not its direction. Then records the span
+    /// as the reference if it is steady.
+    fn correct(&mut self, span: &Span, m: &LaggedMeans, gravity_sf: &Vec3, up: &Vec3) -> Vec3 {
+        let f = m.specific_force_mps2;
+        let motion = f - gravity_sf;
+        let recent = self
+            .steady
+            .filter(|(end_s, _)| span.start_s - end_s <= REFERENCE_MAX_AGE_S);
+        let axis = up.cross(&motion).try_normalize(1e-9);
+        let corrected = match (recent, axis) {
+            (Some((_, reference_deg)), Some(axis)) => {
+                let turn = (m.attitude_deg - reference_deg).map(f64::to_radians);
+                // Summed body rates are an attitude only while the bike goes straight: in a
+                // leaning turn the yaw shows on the bike's y axis as a pitch that is not one.
+                if up.dot(&turn).abs() <= MAX_TURN_RAD {
+                    f + (axis * axis.dot(&turn)).cross(&motion)
+                } else {
+                    f
+                }
+            }
+            _ => f,
+        };
+        if span.acceleration_mps2.abs() <= STEADY_MPS2 {
+            self.steady = Some((span.end_s, m.attitude_deg));
+        }
+        corrected
+    }
 }
 
 /// The fit over every span at each lag of [`LAGS_S`]; the lag whose residuals are smallest is the
@@ -287,6 +368,7 @@ pub(crate) struct LaggedMeans {
 #[derive(Debug, Clone, Default)]
 pub(crate) struct AccelerationFit {
     fits: [LagFit; LAGS_S.len()],
+    pitch: [PitchReference; LAGS_S.len()],
     pub spans: u64,
     /// [`Self::lag_index`] since the last span (nine solves; asked for several times between
     /// spans: per resolve, per braking, per snapshot).
@@ -311,12 +393,13 @@ impl AccelerationFit {
         }
         let g = STANDARD_GRAVITY_MPS2;
         let up = gravity_sf.normalize();
-        for (fit, m) in self.fits.iter_mut().zip(means) {
+        for ((fit, pitch), m) in self.fits.iter_mut().zip(&mut self.pitch).zip(means) {
             let lateral = span.speed_mps * m.rate_dps.dot(&up).to_radians();
             let h = (g * g + lateral * lateral).sqrt() - g;
             let u = span.acceleration_mps2;
             let p = Regressors::new(1.0, u, h, u * u);
-            fit.add(span, &p, &m.specific_force_mps2);
+            let f = pitch.correct(span, m, gravity_sf, &up);
+            fit.add(span, &p, &f, &m.specific_force_mps2);
         }
         self.spans += 1;
         self.lag_index.set(None);
@@ -404,10 +487,112 @@ fn axis_and_covariance(
 
 /// The larger of two covariances, by their trace (total variance). (A per-direction maximum
 /// needs an eigen decomposition: 0.5 kB more of the estimator's wasm, which is at its budget.)
-fn larger(a: &Matrix3<f64>, b: &Matrix3<f64>) -> Matrix3<f64> {
+pub(crate) fn larger(a: &Matrix3<f64>, b: &Matrix3<f64>) -> Matrix3<f64> {
     if a.trace() >= b.trace() {
         *a
     } else {
         *b
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::Rotation3;
+
+    const G: f64 = STANDARD_GRAVITY_MPS2;
+
+    fn span(start_s: f64, acceleration_mps2: f64) -> Span {
+        Span {
+            start_s,
+            end_s: start_s + 2.0,
+            acceleration_mps2,
+            speed_mps: 6.0,
+        }
+    }
+
+    /// A sensor mounted with `mount` (bike → sensor), the frame pitched nose-down by `pitch_deg`
+    /// and turned by `heading_deg` since the reference, decelerating at `decel_mps2`: the span's
+    /// means as the sensor sees them.
+    fn seen(
+        mount: &Rotation3<f64>,
+        pitch_deg: f64,
+        heading_deg: f64,
+        decel_mps2: f64,
+    ) -> LaggedMeans {
+        let turn_bf = Vec3::new(0.0, pitch_deg.to_radians(), heading_deg.to_radians());
+        let frame = Rotation3::from_scaled_axis(turn_bf);
+        // World (road) → bike now: the bike rotated by `frame` since the reference.
+        let force_world = Vec3::new(-decel_mps2, 0.0, G);
+        LaggedMeans {
+            specific_force_mps2: mount * (frame.inverse() * force_world),
+            rate_dps: Vec3::zeros(),
+            attitude_deg: (mount * turn_bf).map(f64::to_degrees),
+        }
+    }
+
+    /// The angle (deg) between the span's acceleration (specific force minus gravity) and the
+    /// sensor's forward axis.
+    fn tilt_deg(f: &Vec3, mount: &Rotation3<f64>) -> f64 {
+        let gravity_sf = mount * Vec3::new(0.0, 0.0, G);
+        let x_sf = mount * Vec3::x();
+        (-(f - gravity_sf)).angle(&x_sf).to_degrees()
+    }
+
+    #[test]
+    fn a_fork_dip_since_the_steady_span_is_turned_back_out_of_a_braking_span() {
+        let mount = Rotation3::from_euler_angles(0.4, -0.7, 2.1);
+        let gravity_sf = mount * Vec3::new(0.0, 0.0, G);
+        let up = gravity_sf.normalize();
+        let mut reference = PitchReference::default();
+        let steady = seen(&mount, 0.0, 0.0, 0.0);
+        reference.correct(&span(0.0, 0.05), &steady, &gravity_sf, &up);
+        // Braking at 1.5 m/s², the fork dipped by 1.2°: the measured acceleration points 1.2° off
+        // the forward axis (the deceleration seen from the pitched frame); turned back, it is
+        // along it to second order (gravity's g·θ²/2 off the vertical: 0.07° here).
+        let braking = seen(&mount, 1.2, 0.0, 1.5);
+        let raw = tilt_deg(&braking.specific_force_mps2, &mount);
+        let corrected = reference.correct(&span(2.0, -1.5), &braking, &gravity_sf, &up);
+        assert!(raw > 1.0, "raw tilt {raw:.3}°");
+        assert!(
+            tilt_deg(&corrected, &mount) < 0.1,
+            "{:.3}°",
+            tilt_deg(&corrected, &mount)
+        );
+        // The braking span is not steady: a later span still refers to the first one.
+        let later = seen(&mount, 1.0, 0.0, 1.0);
+        let corrected = reference.correct(&span(4.0, -1.0), &later, &gravity_sf, &up);
+        assert!(tilt_deg(&later.specific_force_mps2, &mount) > 0.9);
+        assert!(tilt_deg(&corrected, &mount) < 0.1);
+    }
+
+    #[test]
+    fn no_pitch_is_turned_back_in_a_turn_or_long_after_the_reference() {
+        let mount = Rotation3::from_euler_angles(-0.2, 0.3, -1.0);
+        let gravity_sf = mount * Vec3::new(0.0, 0.0, G);
+        let up = gravity_sf.normalize();
+        let mut reference = PitchReference::default();
+        // No steady span yet: as measured.
+        let braking = seen(&mount, 1.2, 0.0, 1.5);
+        let f = reference.correct(&span(0.0, -1.5), &braking, &gravity_sf, &up);
+        assert_eq!(f, braking.specific_force_mps2);
+        reference.correct(
+            &span(2.0, 0.1),
+            &seen(&mount, 0.0, 0.0, 0.0),
+            &gravity_sf,
+            &up,
+        );
+        // Turned by 5° since the reference: summed body rates are no attitude there.
+        let turning = seen(&mount, 1.2, 5.0, 1.5);
+        let f = reference.correct(&span(4.0, -1.5), &turning, &gravity_sf, &up);
+        assert_eq!(f, turning.specific_force_mps2);
+        // The reference ended at 4 s; a span starting beyond 4 + REFERENCE_MAX_AGE_S: as measured.
+        let f = reference.correct(
+            &span(4.0 + REFERENCE_MAX_AGE_S + 0.5, -1.5),
+            &braking,
+            &gravity_sf,
+            &up,
+        );
+        assert_eq!(f, braking.specific_force_mps2);
     }
 }

@@ -325,6 +325,7 @@ impl Estimator {
             *m = LaggedMeans {
                 specific_force_mps2: w.mean_accelerometer_mps2,
                 rate_dps: w.mean_rate_dps,
+                attitude_deg: w.mean_attitude_deg,
             };
         }
         let gravity = self.gravity_sf();

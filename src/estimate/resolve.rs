@@ -4,7 +4,7 @@
 
 use nalgebra::{Matrix2, Matrix3, Rotation3, Vector2};
 
-use super::acceleration::FittedAxis;
+use super::acceleration::{larger, FittedAxis};
 use super::bias::sensor_axes_known;
 use super::blocks::{jackknife_variance, MIN_BLOCKS};
 use super::bound::{
@@ -201,8 +201,12 @@ fn forward(ev: &Evidence, s: &Settings, fit: Option<FittedAxis>) -> Option<Forwa
     match fit.filter(|fit| fit.x_sf.angle(&out.x).to_degrees() <= FIT_AGREEMENT_DEG) {
         Some(fit) => {
             // Against the brakings' scatter as observed (the narrower one): a noisy set of
-            // brakings shall not excuse the fit's own errors.
-            disagreement = unexplained_disagreement(&fit.x_sf, &out);
+            // brakings shall not excuse the fit's own errors. Judged for the spans as measured
+            // too: the pitch correction must not talk a disagreement away.
+            disagreement = larger(
+                &unexplained_disagreement(&fit.x_sf, &out),
+                &unexplained_disagreement(&fit.measured_x_sf, &out),
+            );
             out.x = fit.x_sf;
             out.covariance = fit.covariance;
             out.brakings = fit.blocks;

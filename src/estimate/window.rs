@@ -120,6 +120,9 @@ pub(crate) struct WindowStats {
     pub mean_accelerometer_mps2: Vec3,
     /// Mean of (gyroscope − bias), deg/s.
     pub mean_rate_dps: Vec3,
+    /// Mean attitude, ∫(ω − bias)dt from the ride's start (small-angle rotation vector), deg: only
+    /// differences between windows mean something.
+    pub mean_attitude_deg: Vec3,
 }
 
 /// Statistics over `[start_s, end_s]`; `None` when the samples kept do not reach back to `start_s`
@@ -139,7 +142,13 @@ pub(crate) fn window_stats(
     Some(WindowStats {
         mean_accelerometer_mps2: w.accelerometer_mps2 / n,
         mean_rate_dps: w.gyroscope_dps / n - gyro_bias_dps,
+        mean_attitude_deg: mean_attitude_deg(&w, n, gyro_bias_dps),
     })
+}
+
+/// The mean over some samples of the attitude `∫(ω − bias)dt` from the ride's start, deg.
+fn mean_attitude_deg(w: &Sums, n: f64, gyro_bias_dps: Vec3) -> Vec3 {
+    (w.attitude_deg - gyro_bias_dps * w.time_s) / n
 }
 
 /// Statistics of a braking: steady window `[t0, t1]` and braking `[t1, t2]`.
@@ -172,14 +181,13 @@ pub(crate) fn braking_stats(
         return None;
     }
     let ((steady, n1), (braking, n2)) = (recent.run(lo, mid)?, recent.run(mid, end)?);
-    // The attitude relative to the first sample, (∫ω − ∫ω at lo) − bias·(t − t_lo), averaged over
-    // each window: the terms at lo are the same in both means and cancel in their difference.
-    let mean_attitude_deg = |w: &Sums, n: f64| (w.attitude_deg - gyro_bias_dps * w.time_s) / n;
+    // The attitude from the ride's start averaged over each window: what came before `lo` is the
+    // same in both means and cancels in their difference.
+    let attitude = |w: &Sums, n: f64| mean_attitude_deg(w, n, gyro_bias_dps);
     Some(BrakingStats {
         mean_steady_mps2: steady.accelerometer_mps2 / n1,
         mean_braking_mps2: braking.accelerometer_mps2 / n2,
-        attitude_change_rad: (mean_attitude_deg(&braking, n2) - mean_attitude_deg(&steady, n1))
-            .map(f64::to_radians),
+        attitude_change_rad: (attitude(&braking, n2) - attitude(&steady, n1)).map(f64::to_radians),
         mean_rate_dps: (steady.gyroscope_dps + braking.gyroscope_dps) / (n1 + n2) - gyro_bias_dps,
     })
 }
