@@ -33,6 +33,8 @@ import {
 
 const ready = init();
 let session = null;
+/** Whether the module has run a ride (a real one, or the warm-up's): see `warmUp`. */
+let warmed = false;
 
 /** Dense plots share one time column; sparse plots are listed per channel. */
 export const DENSE_PLOTS = {
@@ -64,6 +66,7 @@ function plotData(x0, x1, buckets) {
 
 /** Feeds the whole ride to a fresh estimator in chunks, posting progress. */
 function estimate(id, settings, timings) {
+  warmed = true; // a real ride warms the module itself
   const total = session.sampleCount();
   const t = performance.now();
   session.start(settings ?? defaultSettings());
@@ -88,7 +91,6 @@ function finishOnce(timings = {}) {
 
 /** The batch table's answer: what was read and the estimate; the ride is not kept. */
 function summarise(id, settings, started, timings) {
-  warmed = true;
   estimate(id, settings, timings);
   const info = session.info();
   const result = session.estimate();
@@ -115,7 +117,6 @@ function details() {
 
 function analyse(id, settings, started, timings = {}, withPlots = true) {
   finished = false;
-  warmed = true;
   estimate(id, settings, timings);
   const [t0, t1] = session.timeRange();
   let out = null;
@@ -212,7 +213,6 @@ function parsePieces(id, name, bytes) {
  * canonical CSV, read, estimated and dropped. Skipped once any ride has been analysed here.
  */
 const WARM_UP_S = 60;
-let warmed = false;
 
 function warmUp() {
   if (warmed) return false;

@@ -216,6 +216,11 @@ impl LagFit {
             Some(jack) => (larger(&jack, &independent), self.blocks.len()),
             None => (independent, self.blocks.len().max(2)),
         };
+        // The pitch correction takes the gyroscope's pitch since the last steady span for the
+        // frame's against the road: right for a fork's dip, wrong for a change of the road's
+        // grade (the frame pitches with the road, the deceleration with it). Half the angle it
+        // moved the axis by is taken as its 1σ, along that move; the brakings judge both axes
+        // (`resolve::forward`).
         let measured_x_sf = self.measured_axis(&x);
         let moved = measured_x_sf - x * x.dot(&measured_x_sf);
         let covariance = covariance + self.nonlinearity(&x) + moved * moved.transpose() / 4.0;
@@ -256,11 +261,7 @@ impl LagFit {
     }
 
     /// The axis of the spans as measured (the halves together), on the side of `x`; `x` itself
-    /// when it cannot be solved. The pitch correction takes the gyroscope's pitch since the last
-    /// steady span for the frame's against the road: right for a fork's dip, wrong for a change
-    /// of the road's grade (the frame pitches with the road, the deceleration with it). Half the
-    /// angle the correction moved the axis by is taken as its 1σ, along that move, and the
-    /// brakings judge both axes ([`super::resolve`]).
+    /// when it cannot be solved.
     fn measured_axis(&self, x: &Vec3) -> Vec3 {
         let measured = self.halves[0] + self.halves[1];
         match measured.direction() {

@@ -15,7 +15,7 @@ import {
 } from "node:fs";
 import { tmpdir } from "node:os";
 import { resolve } from "node:path";
-import { launch, openPage, settled, wasm, ROOT, ARTIFACTS } from "./harness.mjs";
+import { launch, openPage, settled, wasm, estimateInNode, ROOT, ARTIFACTS } from "./harness.mjs";
 
 // The page must handle input within this many milliseconds while a batch runs (issue 13).
 const INPUT_DELAY_LIMIT_MS = 100;
@@ -24,20 +24,6 @@ let env;
 let dir;
 /** The folder's rides as the table names them, with the core's own estimate (null: unreadable). */
 const expected = new Map();
-
-/** Reads and estimates one ride in Node with the same wasm build and the default settings. */
-function estimateInNode(vf, names, files) {
-  try {
-    const s = vf.Session.read(names, files);
-    s.start(vf.defaultSettings());
-    s.feed(s.sampleCount());
-    const e = s.estimate();
-    s.free();
-    return e;
-  } catch {
-    return null;
-  }
-}
 
 before(async () => {
   const vf = await wasm();

@@ -9,6 +9,7 @@ import {
   settled,
   simulatedCsv,
   estimateInNode,
+  wasm,
   geodesicDeg,
   ARTIFACTS,
   ROOT,
@@ -87,7 +88,8 @@ test("an uploaded simulated ride gives the truth's mounting within tolerance", a
   );
   const est = await page.evaluate(() => window.veloframe.result.estimate);
   assert.equal(await page.evaluate(() => window.veloframe.result.info.samples), ride.samples);
-  assert.deepEqual(est, await estimateInNode("commute-seed11.csv", ride.csv));
+  const inNode = estimateInNode(await wasm(), ["commute-seed11.csv"], [Buffer.from(ride.csv)]);
+  assert.deepEqual(est, inNode);
   // The file (7.7 MB: two 4 MiB pieces) shows how far its parse has got, not only its end.
   const seen = await page.evaluate(() => window.statusSeen);
   const parsed = seen.map((t) => /^Parsing the file: (\d+) % of/.exec(t)?.[1]).filter(Boolean);

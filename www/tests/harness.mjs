@@ -79,15 +79,21 @@ export async function simulatedCsv(scenario, seed, durationS) {
   return out;
 }
 
-/** The estimate of a ride file read and estimated in Node (default settings), as the page shows it. */
-export async function estimateInNode(name, text) {
-  const vf = await wasm();
-  const s = vf.Session.read([name], [new TextEncoder().encode(text)]);
-  s.start(vf.defaultSettings());
-  while (s.feed(1 << 20) < s.sampleCount());
-  const out = s.estimate();
-  s.free();
-  return out;
+/**
+ * The estimate of one ride (its files' names and bytes) read and estimated in Node with the same
+ * wasm build and the default settings, as the pages show it; null when the files cannot be read.
+ */
+export function estimateInNode(vf, names, files) {
+  try {
+    const s = vf.Session.read(names, files);
+    s.start(vf.defaultSettings());
+    s.feed(s.sampleCount());
+    const e = s.estimate();
+    s.free();
+    return e;
+  } catch {
+    return null;
+  }
 }
 
 /** Geodesic angle between two rotation matrices (rows), degrees. */
