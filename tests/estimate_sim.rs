@@ -121,28 +121,31 @@ fn remount_unseen_by_brakings_is_no_confident_answer() {
 /// `calibrated` 0.95° off with a bound of 0.88°; the axis as measured is judged too.
 #[test]
 fn a_fit_the_brakings_contradict_is_not_a_confident_answer() {
-    bounded_estimate("flat", "ramps", 1);
+    bounded_estimate(&variant_ride("flat", "ramps", 1, 900.0));
 }
 
-/// The estimate of a 15-minute ride of this variant, checked to be within its 95 % bound.
-fn bounded_estimate(scenario: &str, variant: &str, seed: u64) -> Estimate {
-    let ride = variant_ride(scenario, variant, seed, 900.0);
-    let est = estimate(&ride);
-    let err = orientation_error_deg(&est, &ride);
+/// The estimate of a ride, checked to be within its 95 % bound.
+fn bounded_estimate(ride: &SimulatedRide) -> Estimate {
+    let est = estimate(ride);
+    let err = orientation_error_deg(&est, ride);
     let bound = est.orientation_bound_95_deg.expect("a bound");
     assert!(err <= bound, "error {err}° beyond the bound {bound}°");
     est
 }
 
 /// Heavy white vibration (the `white_vibration` model, seed 2 of the accuracy benchmark) spreads
-/// the brakings' directions so wide that the outlier cone drops half of them, and the scatter of
-/// the rest understates the spread: 8.3° off with a 95 % bound of 5.6°. The bound now widens that
-/// scatter back to the whole one's (`bound::truncation_factor`).
+/// the brakings' directions so wide that the outlier cone drops half of them: their consensus is
+/// 8.3° off, while the fit over every speed change is 1.8° off. The fit, 6.7° from the consensus,
+/// was once set aside beyond 5° of it; it is now the answer up to the conflict angle, and its
+/// disagreement with the brakings still widens the bound.
 #[test]
-fn brakings_cut_by_the_outlier_cone_do_not_narrow_the_bound() {
-    let est = bounded_estimate("flat", "white_vibration", 2);
+fn brakings_scattered_by_vibration_give_way_to_the_fit() {
+    let ride = variant_ride("flat", "white_vibration", 2, 900.0);
+    let est = bounded_estimate(&ride);
     let outliers = est.events.rejections.get(&Rejection::BrakingOutlier);
     assert!(outliers.is_some_and(|&n| n >= 3), "{:?}", est.events);
+    let err = orientation_error_deg(&est, &ride);
+    assert!(err <= 3.0, "{err}° off: the scattered brakings' answer");
 }
 
 /// Rider-driven sway (the `rider_sway` model, seed 7 of the accuracy benchmark) moves roll and

@@ -22,8 +22,6 @@ use super::{Method, ModeChoice, Settings};
 use crate::frame::Vec3;
 use crate::STANDARD_GRAVITY_MPS2;
 
-/// The acceleration fit replaces the braking consensus when the two axes are this close, deg.
-const FIT_AGREEMENT_DEG: f64 = 5.0;
 /// Beyond this angle the fit and the braking consensus cannot both hold for one mounting: a lag,
 /// a dip or a lever arm moves either by a few degrees, not tens. The sensor moved (a remount
 /// about the vertical, which gravity does not show, with too few brakings on one side to split
@@ -180,7 +178,7 @@ fn braking_rigidity(ev: &Evidence, s: &Settings) -> Option<Rigidity> {
 }
 
 /// The forward axis from the brakings; with the robust method replaced by the fit over every
-/// speed change (`fit`) when the two agree, then combined with the constant-speed slopes' axis,
+/// speed change (`fit`) when there is one, then combined with the constant-speed slopes' axis,
 /// inverse-covariance weighted. The fit's covariance is widened by its disagreement with the
 /// brakings beyond their own 95 % bound ([`unexplained_disagreement`]); that widening weights
 /// nothing, it only bounds.
@@ -196,9 +194,11 @@ fn forward(ev: &Evidence, s: &Settings, fit: Option<FittedAxis>) -> Option<Forwa
         return Some(out);
     }
     // The fit over every speed change holds the brakings too, and far more: it replaces the
-    // braking consensus once it agrees with it (the consensus still guards rigidity).
+    // braking consensus at any angle short of a conflict (where the two differed by 2–20°, the
+    // fit was the closer to the truth in every ride measured), and the consensus still guards
+    // rigidity and bounds the fit through their disagreement.
     let mut disagreement = Matrix3::zeros();
-    match fit.filter(|fit| fit.x_sf.angle(&out.x).to_degrees() <= FIT_AGREEMENT_DEG) {
+    match fit {
         Some(fit) => {
             // Against the brakings' scatter as observed (the narrower one): a noisy set of
             // brakings shall not excuse the fit's own errors. Judged for the spans as measured
