@@ -3,8 +3,11 @@
 //! The wheel speed is cut into spans of at least [`SPAN_S`] between speed updates; each span gives
 //! the speedometer's mean acceleration `u = Δv/Δt` and the accelerometer's mean specific force `m`
 //! over the same time. On a rigid mount `m = c + x_BF·u + z_BF·h + noise`, with `c` gravity plus
-//! bias, and `h = √(g² + (v·ω)²) − g` the extra specific force along the leaning bike's z in a turn
-//! (ω the yaw rate, about the gravity direction). A least-squares fit of `m` on `(1, u, h)` over all
+//! bias, and `h = √(g² + v²·⟨ω²⟩) − g` the extra specific force along the leaning bike's z in a
+//! turn (ω the yaw rate, about the gravity direction; ⟨ω²⟩ its mean square over the span, so that
+//! the steering's swing while pedalling counts as well as a turn: its mean rate is 0, but each
+//! swing leans the force above g, on pedalling spans only, which would tilt the axis about y).
+//! A least-squares fit of `m` on `(1, u, h)` over all
 //! spans gives `x_BF` as the direction of the `u` coefficient: ride-offs, pedalling surges,
 //! coasting and every braking all count, weighted by how much the speed changed.
 //!
@@ -14,6 +17,7 @@
 //! Spans with fast rotation (beyond [`MAX_RATE_DPS`]) are left out.
 
 use std::cell::Cell;
+use std::f64::consts::PI;
 
 use nalgebra::{Matrix3, Matrix4, SMatrix, SVector};
 
@@ -308,6 +312,8 @@ pub(crate) struct LaggedMeans {
     pub specific_force_mps2: Vec3,
     pub rate_dps: Vec3,
     pub attitude_deg: Vec3,
+    /// Mean of rate·rateᵀ (bias removed), deg²/s².
+    pub rate_outer_dps2: Matrix3<f64>,
 }
 
 /// A span whose speed changes by at most this, m/s², is steady: the attitude the spans after it
@@ -395,8 +401,9 @@ impl AccelerationFit {
         let g = STANDARD_GRAVITY_MPS2;
         let up = gravity_sf.normalize();
         for ((fit, pitch), m) in self.fits.iter_mut().zip(&mut self.pitch).zip(means) {
-            let lateral = span.speed_mps * m.rate_dps.dot(&up).to_radians();
-            let h = (g * g + lateral * lateral).sqrt() - g;
+            let rate_up_sq = up.dot(&(m.rate_outer_dps2 * up)) * (PI / 180.0).powi(2);
+            let lateral_sq = span.speed_mps * span.speed_mps * rate_up_sq;
+            let h = (g * g + lateral_sq).sqrt() - g;
             let u = span.acceleration_mps2;
             let p = Regressors::new(1.0, u, h, u * u);
             let f = pitch.correct(span, m, gravity_sf, &up);
@@ -529,6 +536,7 @@ mod tests {
             specific_force_mps2: mount * (frame.inverse() * force_world),
             rate_dps: Vec3::zeros(),
             attitude_deg: (mount * turn_bf).map(f64::to_degrees),
+            rate_outer_dps2: Matrix3::zeros(),
         }
     }
 
@@ -595,5 +603,49 @@ mod tests {
             &up,
         );
         assert_eq!(f, braking.specific_force_mps2);
+    }
+
+    /// Pedalling steers the bike to and fro (a yaw rate at the cadence whose mean over a span is
+    /// 0), and each swing leans the specific force along bike z a little above g; braking spans,
+    /// without pedalling, have none of it. A turn regressor from the span's mean rate sees nothing
+    /// and leaves that excess, which follows the sign of `u`, to tilt the fitted axis about y
+    /// (0.6° here); from the mean square rate it explains the excess.
+    #[test]
+    fn the_steering_swing_of_pedalling_does_not_tilt_the_fitted_axis() {
+        let mount = Rotation3::from_euler_angles(0.3, -1.1, 0.6);
+        let gravity_sf = mount * Vec3::new(0.0, 0.0, G);
+        let swing_dps = 6.0_f64;
+        let swing = Matrix3::from_diagonal(&Vec3::new(0.0, 0.0, swing_dps * swing_dps));
+        let mut fit = AccelerationFit::default();
+        for k in 0..400 {
+            let u = 1.2 * (0.37 * f64::from(k)).sin() - 0.2;
+            let pedalling = u > -0.1;
+            let s = Span {
+                start_s: 2.0 * f64::from(k),
+                end_s: 2.0 * f64::from(k) + 2.0,
+                acceleration_mps2: u,
+                speed_mps: 6.0,
+            };
+            let rate_sq = if pedalling {
+                swing_dps.to_radians().powi(2)
+            } else {
+                0.0
+            };
+            let excess = (G * G + 36.0 * rate_sq).sqrt() - G;
+            let m = LaggedMeans {
+                specific_force_mps2: mount * Vec3::new(u, 0.0, G + excess),
+                rate_dps: Vec3::zeros(),
+                attitude_deg: Vec3::zeros(),
+                rate_outer_dps2: if pedalling {
+                    mount.matrix() * swing * mount.matrix().transpose()
+                } else {
+                    Matrix3::zeros()
+                },
+            };
+            assert!(fit.add(&s, &[m; LAGS_S.len()], &gravity_sf));
+        }
+        let axis = fit.axis().expect("an axis");
+        let tilt = axis.x_sf.angle(&(mount * Vec3::x())).to_degrees();
+        assert!(tilt < 0.05, "{tilt:.3}° off");
     }
 }

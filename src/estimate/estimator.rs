@@ -326,6 +326,7 @@ impl Estimator {
                 specific_force_mps2: w.mean_accelerometer_mps2,
                 rate_dps: w.mean_rate_dps,
                 attitude_deg: w.mean_attitude_deg,
+                rate_outer_dps2: w.mean_rate_outer_dps2,
             };
         }
         let gravity = self.gravity_sf();

@@ -2,6 +2,7 @@
 
 use super::ring::Ring;
 use crate::frame::Vec3;
+use nalgebra::{Matrix3, Vector6};
 
 /// Sums over some IMU samples.
 #[derive(Debug, Clone, Copy, Default)]
@@ -14,14 +15,35 @@ struct Sums {
     attitude_deg: Vec3,
     /// Σ of the sample times, s.
     time_s: f64,
+    /// Σ ω ωᵀ of the gyroscope (xx, yy, zz, xy, xz, yz), deg²/s².
+    gyroscope_outer: Vector6<f64>,
 }
 
 fieldwise_sums!(Sums {
     accelerometer_mps2,
     gyroscope_dps,
     attitude_deg,
-    time_s
+    time_s,
+    gyroscope_outer
 });
+
+/// The six distinct products of `ω ωᵀ`.
+#[inline]
+fn outer6(w: &Vec3) -> Vector6<f64> {
+    Vector6::new(
+        w.x * w.x,
+        w.y * w.y,
+        w.z * w.z,
+        w.x * w.y,
+        w.x * w.z,
+        w.y * w.z,
+    )
+}
+
+/// The symmetric matrix of six sums.
+fn symmetric(v: &Vector6<f64>) -> Matrix3<f64> {
+    Matrix3::new(v[0], v[3], v[4], v[3], v[1], v[5], v[4], v[5], v[2])
+}
 
 /// One IMU sample in the ring: its time and the sums over every sample before it.
 #[derive(Debug, Clone, Copy, Default)]
@@ -69,6 +91,7 @@ impl RecentImu {
                 gyroscope_dps,
                 attitude_deg: self.attitude_deg,
                 time_s,
+                gyroscope_outer: outer6(&gyroscope_dps),
             };
     }
 
@@ -123,6 +146,8 @@ pub(crate) struct WindowStats {
     /// Mean attitude, ∫(ω − bias)dt from the ride's start (small-angle rotation vector), deg: only
     /// differences between windows mean something.
     pub mean_attitude_deg: Vec3,
+    /// Mean of (gyroscope − bias)(gyroscope − bias)ᵀ, deg²/s².
+    pub mean_rate_outer_dps2: Matrix3<f64>,
 }
 
 /// Statistics over `[start_s, end_s]`; `None` when the samples kept do not reach back to `start_s`
@@ -139,10 +164,16 @@ pub(crate) fn window_stats(
         return None;
     }
     let (w, n) = recent.run(lo, end)?;
+    let mean_gyro = w.gyroscope_dps / n;
+    let b = gyro_bias_dps;
     Some(WindowStats {
         mean_accelerometer_mps2: w.accelerometer_mps2 / n,
-        mean_rate_dps: w.gyroscope_dps / n - gyro_bias_dps,
+        mean_rate_dps: mean_gyro - b,
         mean_attitude_deg: mean_attitude_deg(&w, n, gyro_bias_dps),
+        mean_rate_outer_dps2: symmetric(&w.gyroscope_outer) / n
+            - mean_gyro * b.transpose()
+            - b * mean_gyro.transpose()
+            + b * b.transpose(),
     })
 }
 
@@ -226,8 +257,12 @@ mod tests {
         let (mut n, mut acc, mut att, mut prev) =
             ([0.0; 2], [Vec3::zeros(); 2], [Vec3::zeros(); 2], None);
         let (mut attitude, mut rate) = (Vec3::zeros(), Vec3::zeros());
+        let mut outer = Matrix3::zeros();
         for &&(time_s, a, g) in inside.iter().take_while(|r| r.0 <= t2) {
             let w = vec3(g) - bias;
+            if time_s >= t1 {
+                outer += w * w.transpose();
+            }
             if let Some(p) = prev {
                 attitude += w.map(f64::to_radians) * (time_s - p);
             }
@@ -249,6 +284,8 @@ mod tests {
         assert!(close(b.mean_rate_dps, rate / (n[0] + n[1])));
         let w = window_stats(&recent, t1, t2, bias).unwrap();
         assert!(close(w.mean_accelerometer_mps2, acc[1] / n[1]));
+        let outer_err = (w.mean_rate_outer_dps2 - outer / n[1]).norm();
+        assert!(outer_err <= 1e-9 * (1.0 + outer.norm()), "{w:?}");
         let oldest = kept.get(0).unwrap().0;
         assert!(braking_stats(&recent, oldest - 0.001, t1, t2, bias).is_none());
         assert!(braking_stats(&recent, oldest, t1, t2, bias).is_some());
