@@ -56,7 +56,8 @@ struct ImuRecord {
 /// binary searches and one difference instead of a loop over the window — each speed-change span
 /// takes nine windows and each braking nine pairs, one per speedometer lag. In f64 the sums lose
 /// nothing that matters: after a day at 400 Hz the largest, the sum of times, is ≈ 10¹² s, and a
-/// window mean's rounding stays below 10⁻⁶ of its unit.
+/// window mean's rounding stays below 10⁻⁶ of its unit (the sums of ω ωᵀ reach ≈ 10¹² deg²/s²
+/// only at a steady 170 °/s all day).
 #[derive(Debug, Clone)]
 pub(crate) struct RecentImu {
     ring: Ring<ImuRecord>,
