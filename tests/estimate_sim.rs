@@ -137,7 +137,8 @@ fn bounded_estimate(ride: &SimulatedRide) -> Estimate {
 /// the brakings' directions so wide that the outlier cone drops half of them: their consensus is
 /// 8.3° off, while the fit over every speed change is 1.8° off. The fit, 6.7° from the consensus,
 /// was once set aside beyond 5° of it; it is now the answer up to the conflict angle, and its
-/// disagreement with the brakings still widens the bound.
+/// disagreement with the brakings still widens the bound — judged against the brakings' scatter
+/// widened back for what the cone cut (`bound::truncation_factor`), or the bound was 8.6°.
 #[test]
 fn brakings_scattered_by_vibration_give_way_to_the_fit() {
     let ride = variant_ride("flat", "white_vibration", 2, 900.0);
@@ -146,6 +147,8 @@ fn brakings_scattered_by_vibration_give_way_to_the_fit() {
     assert!(outliers.is_some_and(|&n| n >= 3), "{:?}", est.events);
     let err = orientation_error_deg(&est, &ride);
     assert!(err <= 3.0, "{err}° off: the scattered brakings' answer");
+    let bound = est.orientation_bound_95_deg.expect("a bound");
+    assert!(bound <= 5.0, "a bound of {bound}° for {err}° off");
 }
 
 /// Rider-driven sway (the `rider_sway` model, seed 7 of the accuracy benchmark) moves roll and

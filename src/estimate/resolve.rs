@@ -197,28 +197,24 @@ fn forward(ev: &Evidence, s: &Settings, fit: Option<FittedAxis>) -> Option<Forwa
     // braking consensus at any angle short of a conflict (where the two differed by 2–20°, the
     // fit was the closer to the truth in every ride measured), and the consensus still guards
     // rigidity and bounds the fit through their disagreement.
+    if ev.brakings.len() >= 3 {
+        // The outlier cone cut the tails of the brakings' scatter (`solve::forward_axis`): widen
+        // it back, for the consensus as the answer and as the judge of the fit.
+        let kept = ev.brakings.iter().zip(&f.outlier).filter(|(_, o)| !**o);
+        let angles = kept.map(|(b, _)| angle_deg(&b.deceleration_sf, &-f.x_sf));
+        out.covariance *= truncation_factor(angles, s.braking_outlier_cone_deg);
+    }
     let mut disagreement = Matrix3::zeros();
-    match fit {
-        Some(fit) => {
-            // Against the brakings' scatter as observed (the narrower one): a noisy set of
-            // brakings shall not excuse the fit's own errors. Judged for the spans as measured
-            // too: the pitch correction must not talk a disagreement away.
-            disagreement = larger(
-                &unexplained_disagreement(&fit.x_sf, &out),
-                &unexplained_disagreement(&fit.measured_x_sf, &out),
-            );
-            out.x = fit.x_sf;
-            out.covariance = fit.covariance;
-            out.brakings = fit.blocks;
-        }
-        None if ev.brakings.len() >= 3 => {
-            // The consensus is the answer; the outlier cone cut its scatter's tails
-            // (`solve::forward_axis`): widen the scatter back.
-            let kept = ev.brakings.iter().zip(&f.outlier).filter(|(_, o)| !**o);
-            let angles = kept.map(|(b, _)| angle_deg(&b.deceleration_sf, &-f.x_sf));
-            out.covariance *= truncation_factor(angles, s.braking_outlier_cone_deg);
-        }
-        None => {}
+    if let Some(fit) = fit {
+        // Judged for the spans as measured too: the pitch correction must not talk a
+        // disagreement away.
+        disagreement = larger(
+            &unexplained_disagreement(&fit.x_sf, &out),
+            &unexplained_disagreement(&fit.measured_x_sf, &out),
+        );
+        out.x = fit.x_sf;
+        out.covariance = fit.covariance;
+        out.brakings = fit.blocks;
     }
     combine_slopes(ev, s, &mut out);
     let project = Matrix3::identity() - out.x * out.x.transpose();
