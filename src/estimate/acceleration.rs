@@ -6,8 +6,9 @@
 //! bias, and `h = √(g² + v²·⟨ω²⟩) − g` the extra specific force along the leaning bike's z in a
 //! turn (ω the yaw rate, about the gravity direction; ⟨ω²⟩ its mean square over the span, so that
 //! the steering's swing while pedalling counts as well as a turn: its mean rate is 0, but each
-//! swing leans the force above g, on pedalling spans only, which would tilt the axis about y).
-//! A least-squares fit of `m` on `(1, u, h)` over all
+//! swing leans the force above g, on pedalling spans only, which would tilt the axis about y; on
+//! our simulator it takes out more of that tilt than the measured excess explains, see
+//! docs/estimator.md). A least-squares fit of `m` on `(1, u, h)` over all
 //! spans gives `x_BF` as the direction of the `u` coefficient: ride-offs, pedalling surges,
 //! coasting and every braking all count, weighted by how much the speed changed.
 //!
