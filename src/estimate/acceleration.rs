@@ -325,7 +325,7 @@ const STEADY_MPS2: f64 = 0.2;
 /// grade add little.
 const REFERENCE_MAX_AGE_S: f64 = 8.0;
 /// Most heading change since the reference for the pitch to be turned back, rad (2°).
-const MAX_TURN_RAD: f64 = 2.0 * std::f64::consts::PI / 180.0;
+const MAX_TURN_RAD: f64 = 2.0 * PI / 180.0;
 
 /// The frame's pitch since the last steady span, as the gyroscope measured it: turned back out of
 /// a span's specific force, it removes a pitch that follows the speed changes (a fork diving
