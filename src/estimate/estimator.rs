@@ -211,6 +211,29 @@ impl Estimator {
     #[inline]
     fn accept_sample(&mut self, sample: &Sample) -> bool {
         let t = sample.time_s;
+        // One comparison per value on the common path: a NaN or an infinity fails `≤` as well.
+        let within = |v: &[f64; 3], max: f64| v.iter().all(|x| x.abs() <= max);
+        let usual = t.is_finite()
+            && t > self.last_time_s
+            && within(&sample.accelerometer_mps2, MAX_ACCELEROMETER_MPS2)
+            && within(&sample.gyroscope_dps, MAX_GYROSCOPE_DPS);
+        if !usual && !self.classify_unusual(sample) {
+            return false;
+        }
+        self.first_time_s.get_or_insert(t);
+        if self.last_time_s.is_finite() && t - self.last_time_s > self.settings.max_time_gap_s {
+            let gap = t - self.last_time_s;
+            self.time_gap(t, gap);
+        }
+        self.last_time_s = t;
+        true
+    }
+
+    /// The checks of [`Self::accept_sample`] one by one, for a sample that failed one of them:
+    /// rejects it with the first reason that applies (false), or accepts it (true).
+    #[cold]
+    fn classify_unusual(&mut self, sample: &Sample) -> bool {
+        let t = sample.time_s;
         let values = || {
             sample
                 .accelerometer_mps2
@@ -242,12 +265,6 @@ impl Estimator {
             self.reject_sample("out_of_range", "IMU value beyond any sensor range", sample);
             return false;
         }
-        self.first_time_s.get_or_insert(t);
-        if self.last_time_s.is_finite() && t - self.last_time_s > self.settings.max_time_gap_s {
-            let gap = t - self.last_time_s;
-            self.time_gap(t, gap);
-        }
-        self.last_time_s = t;
         true
     }
 

@@ -3,7 +3,10 @@
 /// Fixed-capacity ring buffer; the oldest element is overwritten when full.
 #[derive(Debug, Clone)]
 pub(crate) struct Ring<T: Copy + Default> {
+    /// Reserved whole at the start and filled as elements arrive: a short ride never touches (and
+    /// so never pays the page faults of) the capacity it does not reach.
     data: Vec<T>,
+    capacity: usize,
     head: usize,
     len: usize,
 }
@@ -11,8 +14,10 @@ pub(crate) struct Ring<T: Copy + Default> {
 impl<T: Copy + Default> Ring<T> {
     /// A ring holding at most `capacity` (≥ 1) elements.
     pub(crate) fn new(capacity: usize) -> Self {
+        let capacity = capacity.max(1);
         Ring {
-            data: vec![T::default(); capacity.max(1)],
+            data: Vec::with_capacity(capacity),
+            capacity,
             head: 0,
             len: 0,
         }
@@ -22,12 +27,16 @@ impl<T: Copy + Default> Ring<T> {
     #[inline]
     pub(crate) fn push(&mut self, value: T) {
         // No division on the hot path: indices wrap by one comparison.
-        let cap = self.data.len();
+        let cap = self.capacity;
         let mut idx = self.head + self.len;
         if idx >= cap {
             idx -= cap;
         }
-        self.data[idx] = value;
+        if idx == self.data.len() {
+            self.data.push(value);
+        } else {
+            self.data[idx] = value;
+        }
         if self.len < cap {
             self.len += 1;
         } else {
@@ -54,8 +63,8 @@ impl<T: Copy + Default> Ring<T> {
     pub(crate) fn get(&self, i: usize) -> Option<&T> {
         if i < self.len {
             let mut idx = self.head + i;
-            if idx >= self.data.len() {
-                idx -= self.data.len();
+            if idx >= self.capacity {
+                idx -= self.capacity;
             }
             Some(&self.data[idx])
         } else {
@@ -74,7 +83,7 @@ impl<T: Copy + Default> Ring<T> {
 
     /// Elements from oldest to newest.
     pub(crate) fn iter(&self) -> impl DoubleEndedIterator<Item = &T> + '_ {
-        (0..self.len).map(move |i| &self.data[(self.head + i) % self.data.len()])
+        (0..self.len).map(move |i| &self.data[(self.head + i) % self.capacity])
     }
 }
 
@@ -96,5 +105,18 @@ mod tests {
         r.clear();
         assert_eq!(r.len(), 0);
         assert_eq!(r.last(), None);
+    }
+
+    #[test]
+    fn a_ring_cleared_before_it_filled_reuses_what_it_holds() {
+        let mut r = Ring::new(4);
+        r.push(1);
+        r.push(2);
+        r.clear();
+        for v in 10..=15 {
+            r.push(v);
+        }
+        assert_eq!(r.iter().copied().collect::<Vec<_>>(), vec![12, 13, 14, 15]);
+        assert_eq!((r.get(0), r.get(3), r.get(4)), (Some(&12), Some(&15), None));
     }
 }
