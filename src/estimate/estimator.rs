@@ -12,7 +12,7 @@ use super::acceleration::{LaggedMeans, Span, SpanCutter, LAGS_S};
 use super::bias::{expected_specific_force, ConstantSpeedDetector};
 use super::braking::{braking_vector, vectors_at_lags, BrakingCandidate, BrakingDetector};
 use super::evidence::{Evidence, SwayAmplitude};
-use super::handlebar::MountDiagnostics;
+use super::handlebar::{MountDiagnostics, View};
 use super::reasons::{reasons, Inputs};
 use super::remount::RemountWatch;
 use super::resolve::{acc_bias_known_sf, resolve, Context, Resolved, Solution};
@@ -39,6 +39,11 @@ const RUNNING_GYRO_BIAS_AFTER_S: f64 = 30.0;
 const SAMPLE_RATE_AFTER_S: f64 = 1.0;
 /// The acceleration fit enters the solution every this many spans.
 const RESOLVE_EVERY_SPANS: u64 = 30;
+/// Once there is a rotation, the sway enters the solution every this many accepted windows (12 s
+/// of pedalling at the default 3-s window): one window adds a small share of the evidence, and a
+/// resolve after each one took about a tenth of the estimator's time. Every other event still
+/// resolves at once.
+const RESOLVE_EVERY_SWAY_WINDOWS: u64 = 4;
 
 /// The slow channels: cadence and pressure as last seen.
 #[derive(Debug, Clone)]
@@ -731,7 +736,10 @@ impl Estimator {
             rotation.as_ref(),
             eta,
         );
-        self.resolve();
+        let every = RESOLVE_EVERY_SWAY_WINDOWS;
+        if self.solution.rotation.is_none() || self.evidence.sway_windows % every == 0 {
+            self.resolve();
+        }
     }
 
     /// Paper eq. 6 vector (the paper's "tip-steer"), sign-aligned with the running sum.
@@ -813,17 +821,18 @@ impl Estimator {
         let Some(r) = self.solution.rotation else {
             return;
         };
-        let corrected = super::handlebar::Block {
-            acc_sf: block.acc_sf - self.solution.acc_bias_sf,
-            gyro_sf: block.gyro_sf - self.gyro_bias(),
+        let view = View {
+            rotation: &r,
+            acc_bias_sf: self.solution.acc_bias_sf,
+            gyro_bias_sf: self.gyro_bias(),
         };
         // The lateral-wander test needs an accurate rotation: robust method only (the paper's
         // lateral axis can be several degrees off, which this test would take for wander).
         let judge = self.settings.method == Method::Robust;
-        let changed =
-            self.evidence
-                .handlebar
-                .add_block(corrected, &r, speed, &self.settings, judge);
+        let changed = self
+            .evidence
+            .handlebar
+            .add_block(block, &view, speed, &self.settings, judge);
         if changed {
             self.resolve();
         }
@@ -831,7 +840,14 @@ impl Estimator {
 
     /// Diagnostics of the handlebar / rigidity regression.
     pub fn mount_diagnostics(&self) -> MountDiagnostics {
-        self.evidence.handlebar.diagnostics()
+        let Some(r) = &self.solution.rotation else {
+            return self.evidence.handlebar.diagnostics_unseen();
+        };
+        self.evidence.handlebar.diagnostics(&View {
+            rotation: r,
+            acc_bias_sf: self.solution.acc_bias_sf,
+            gyro_bias_sf: self.gyro_bias(),
+        })
     }
 
     fn record_history(&mut self, t: f64) {

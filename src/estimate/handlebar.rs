@@ -8,11 +8,16 @@
 //! angle, which grows with the curvature (steer ≈ wheelbase · curvature): the curvature
 //! coefficient is the handlebar signature. `f_x` and `f_z` absorb the leakage of a slightly wrong
 //! rotation; the residual is the sensor's tilt wandering against the bike.
+//!
+//! The blocks are kept as sensor-frame sums (every regressor is linear in a block's raw means, its
+//! inverse speed and the biases), and the regression is formed with the rotation and biases of the
+//! latest solution whenever it is judged: every block is seen with the best rotation known, and the
+//! verdict does not depend on how often, or when, the solution was refreshed.
 
-use nalgebra::{Matrix4, Rotation3, Vector4};
+use nalgebra::{Matrix4, Rotation3, SMatrix, SVector, Vector4};
 
 use super::Settings;
-use crate::frame::{angle_between_deg, Vec3};
+use crate::frame::Vec3;
 use crate::STANDARD_GRAVITY_MPS2;
 
 /// Block length, s (spans ≥ 2 pedalling cycles, so that the sway largely averages out).
@@ -23,8 +28,6 @@ const RIGID_MIN_BLOCKS: f64 = 30.0;
 const HANDLEBAR_MIN_BLOCKS: f64 = 20.0;
 /// Lowest speed for a block, m/s.
 const MIN_SPEED_MPS: f64 = 3.0;
-/// The sums restart when the rotation moves by more than this, deg.
-const RESTART_ROTATION_DEG: f64 = 5.0;
 /// Least t statistic of the curvature gain on a handlebar sensor.
 const HANDLEBAR_MIN_T: f64 = 4.0;
 
@@ -49,23 +52,59 @@ pub(crate) struct HandlebarCheck {
     block_acc: Vec3,
     block_gyro: Vec3,
     n: f64,
-    /// Σ u uᵀ with u = (1, curvature rad/m, f_x, f_z).
-    xtx: Matrix4<f64>,
-    /// Σ u · f_y.
-    xty: Vector4<f64>,
-    /// Σ f_y².
-    yty: f64,
-    rotation: Option<Rotation3<f64>>,
+    /// Σ s sᵀ over the blocks, s = [`raw_regressors`] (sensor frame, biases not removed).
+    sums: SMatrix<f64, 8, 8>,
     /// The sensor turns with the steering.
     pub turns_with_handlebar: bool,
     /// Why the mount is not rigid, once seen.
     pub lateral_wander: Option<String>,
 }
 
-/// One block's bike-frame means, handed in once the block is complete.
+/// One block's raw means (sensor frame, biases not removed), handed in once the block is complete.
 pub(crate) struct Block {
     pub acc_sf: Vec3,
     pub gyro_sf: Vec3,
+}
+
+/// What a solution says the regression is seen with: the rotation and the biases.
+pub(crate) struct View<'a> {
+    pub rotation: &'a Rotation3<f64>,
+    pub acc_bias_sf: Vec3,
+    /// deg/s.
+    pub gyro_bias_sf: Vec3,
+}
+
+/// `(Σ u uᵀ, Σ u f_y, Σ f_y²)` with u = (1, curvature rad/m, f_x, f_z).
+type Regression = (Matrix4<f64>, Vector4<f64>, f64);
+
+/// A block's raw quantities `s = (1, 1/v, ω/v, a)` (ω deg/s, a m/s², sensor frame): the
+/// regressors and `f_y` are linear in them for any rotation and biases ([`View::map`]).
+fn raw_regressors(block: &Block, speed_mps: f64) -> SVector<f64, 8> {
+    let inv_v = 1.0 / speed_mps;
+    let (g, a) = (block.gyro_sf * inv_v, block.acc_sf);
+    SVector::<f64, 8>::from_column_slice(&[1.0, inv_v, g.x, g.y, g.z, a.x, a.y, a.z])
+}
+
+impl View<'_> {
+    /// The rows taking `s` to `(1, curvature rad/m, f_x, f_z, f_y)`, bike frame, biases removed.
+    fn map(&self) -> SMatrix<f64, 5, 8> {
+        let m = self.rotation.matrix();
+        let (x, y, z) = (m.row(0), m.row(1), m.row(2));
+        let mut out = SMatrix::<f64, 5, 8>::zeros();
+        out[(0, 0)] = 1.0;
+        let rad = std::f64::consts::PI / 180.0;
+        out[(1, 1)] = -z.dot(&self.gyro_bias_sf.transpose()) * rad;
+        for (row, axis) in [(2, x), (3, z), (4, y)] {
+            out[(row, 0)] = -axis.dot(&self.acc_bias_sf.transpose());
+        }
+        for j in 0..3 {
+            out[(1, 2 + j)] = z[j] * rad;
+            out[(2, 5 + j)] = x[j];
+            out[(3, 5 + j)] = z[j];
+            out[(4, 5 + j)] = y[j];
+        }
+        out
+    }
 }
 
 impl HandlebarCheck {
@@ -96,12 +135,13 @@ impl HandlebarCheck {
         })
     }
 
-    /// Adds a complete block (bias-corrected, in the sensor frame) seen with rotation `r` at
-    /// `speed_mps`. Returns true when the rigidity verdict just changed.
+    /// Adds a complete block (raw means, sensor frame) seen at `speed_mps`, and judges both
+    /// checks with the latest solution's `view`. Returns true when the rigidity verdict just
+    /// changed.
     pub(crate) fn add_block(
         &mut self,
         block: Block,
-        r: &Rotation3<f64>,
+        view: &View,
         speed_mps: Option<f64>,
         settings: &Settings,
         judge_rigidity: bool,
@@ -109,30 +149,19 @@ impl HandlebarCheck {
         let Some(v) = speed_mps.filter(|v| *v >= MIN_SPEED_MPS) else {
             return false;
         };
-        let f = r * block.acc_sf;
-        let w = r * block.gyro_sf;
-        let u = Vector4::new(1.0, w.z.to_radians() / v, f.x, f.z);
-        if self
-            .rotation
-            .is_none_or(|r0| angle_between_deg(&r0, r) > RESTART_ROTATION_DEG)
-        {
-            let (turns, wander) = (self.turns_with_handlebar, self.lateral_wander.take());
-            *self = HandlebarCheck {
-                rotation: Some(*r),
-                turns_with_handlebar: turns,
-                lateral_wander: wander,
-                ..HandlebarCheck::default()
-            };
-        }
+        let s = raw_regressors(&block, v);
         self.n += 1.0;
-        self.xtx += u * u.transpose();
-        self.xty += u * f.y;
-        self.yty += f.y * f.y;
+        self.sums += s * s.transpose();
+        if self.n < HANDLEBAR_MIN_BLOCKS.min(RIGID_MIN_BLOCKS) {
+            return false;
+        }
+        let regression = self.regression(view);
+        let d = self.diagnostics_of(&regression);
         if self.n >= HANDLEBAR_MIN_BLOCKS {
-            self.judge_handlebar(settings);
+            self.judge_handlebar(&regression.0, &d, settings);
         }
         if judge_rigidity && self.n >= RIGID_MIN_BLOCKS && self.lateral_wander.is_none() {
-            let tilt_deg = self.diagnostics().lateral_wander_deg;
+            let tilt_deg = d.lateral_wander_deg;
             if tilt_deg > settings.rigid_max_lateral_wander_deg {
                 self.lateral_wander = Some(format!(
                     "mount not rigid: the sensor's tilt wanders by {tilt_deg:.1}° RMS"
@@ -143,14 +172,22 @@ impl HandlebarCheck {
         false
     }
 
+    /// The regression's sums seen with `view`.
+    fn regression(&self, view: &View) -> Regression {
+        let m = view.map();
+        let full = m * self.sums * m.transpose();
+        let xtx: Matrix4<f64> = full.fixed_view::<4, 4>(0, 0).into_owned();
+        let xty: Vector4<f64> = full.fixed_view::<4, 1>(0, 4).into_owned();
+        (xtx, xty, full[(4, 4)])
+    }
+
     /// The curvature gain must be large (a frame sensor has none) and significant: its t statistic
     /// against the residual scatter at least [`HANDLEBAR_MIN_T`]. (A share-of-variance test would
     /// depend on how much else moves the sensor sideways: sway, vibration, a phone ahead of the
     /// steer axis swinging with the steering.)
-    fn judge_handlebar(&mut self, settings: &Settings) {
-        let d = self.diagnostics();
-        let mean_c = self.xtx[(0, 1)] / self.n;
-        let var_c = self.xtx[(1, 1)] / self.n - mean_c * mean_c;
+    fn judge_handlebar(&mut self, xtx: &Matrix4<f64>, d: &MountDiagnostics, settings: &Settings) {
+        let mean_c = xtx[(0, 1)] / self.n;
+        let var_c = xtx[(1, 1)] / self.n - mean_c * mean_c;
         if var_c * self.n * BLOCK_S < settings.handlebar_min_evidence {
             return;
         }
@@ -159,13 +196,18 @@ impl HandlebarCheck {
             && d.curvature_gain_t >= HANDLEBAR_MIN_T;
     }
 
-    /// Blocks, curvature gain and the lateral wander, for diagnostics.
-    pub(crate) fn diagnostics(&self) -> MountDiagnostics {
-        let inverse = (self.xtx + Matrix4::identity() * 1e-9).try_inverse();
+    /// Blocks, curvature gain and the lateral wander seen with `view`, for diagnostics.
+    pub(crate) fn diagnostics(&self, view: &View) -> MountDiagnostics {
+        self.diagnostics_of(&self.regression(view))
+    }
+
+    fn diagnostics_of(&self, regression: &Regression) -> MountDiagnostics {
+        let (xtx, xty, yty) = regression;
+        let inverse = (xtx + Matrix4::identity() * 1e-9).try_inverse();
         match inverse {
             Some(inverse) if self.n > 0.0 => {
-                let beta = inverse * self.xty;
-                let residual_ss = (self.yty - beta.dot(&self.xty)).max(0.0);
+                let beta = inverse * xty;
+                let residual_ss = (yty - beta.dot(xty)).max(0.0);
                 let residual = (residual_ss / self.n).sqrt();
                 let se = (residual_ss / (self.n - 4.0).max(1.0) * inverse[(1, 1)]).sqrt();
                 MountDiagnostics {
@@ -175,12 +217,17 @@ impl HandlebarCheck {
                     curvature_gain_t: if se > 0.0 { beta[1].abs() / se } else { 0.0 },
                 }
             }
-            _ => MountDiagnostics {
-                blocks: self.n,
-                curvature_gain_mps2_per_radpm: 0.0,
-                lateral_wander_deg: 0.0,
-                curvature_gain_t: 0.0,
-            },
+            _ => self.diagnostics_unseen(),
+        }
+    }
+
+    /// The diagnostics before there is a regression to show (no rotation, or no blocks).
+    pub(crate) fn diagnostics_unseen(&self) -> MountDiagnostics {
+        MountDiagnostics {
+            blocks: self.n,
+            curvature_gain_mps2_per_radpm: 0.0,
+            lateral_wander_deg: 0.0,
+            curvature_gain_t: 0.0,
         }
     }
 }
