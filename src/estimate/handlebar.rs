@@ -231,3 +231,73 @@ impl HandlebarCheck {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Raw blocks of a rigid frame mount with rotation `r` and biases: a lateral force of zero,
+    /// speed changes, turns.
+    fn blocks(r: &Rotation3<f64>, acc_bias: Vec3, gyro_bias: Vec3) -> Vec<(Block, f64)> {
+        (0..40)
+            .map(|k| {
+                let k = f64::from(k);
+                let f_bf = Vec3::new(0.4 * (0.9 * k).sin(), 0.0, 9.81 + 0.2 * (0.5 * k).cos());
+                let w_bf = Vec3::new(0.0, 0.0, 6.0 * (0.7 * k).sin());
+                let block = Block {
+                    acc_sf: r.inverse() * f_bf + acc_bias,
+                    gyro_sf: r.inverse() * w_bf + gyro_bias,
+                };
+                (block, 4.0 + k % 3.0)
+            })
+            .collect()
+    }
+
+    #[test]
+    fn every_block_is_judged_with_the_latest_rotation_whatever_it_was_seen_with() {
+        let truth = Rotation3::from_euler_angles(0.3, -0.2, 1.1);
+        let (acc_bias, gyro_bias) = (Vec3::new(0.2, -0.1, 0.3), Vec3::new(1.0, -2.0, 0.5));
+        let latest = View {
+            rotation: &truth,
+            acc_bias_sf: acc_bias,
+            gyro_bias_sf: gyro_bias,
+        };
+        // An early solution 4° off about x, before any bias was known.
+        let early_rotation = Rotation3::from_euler_angles(4.0_f64.to_radians(), 0.0, 0.0) * truth;
+        let early = View {
+            rotation: &early_rotation,
+            acc_bias_sf: Vec3::zeros(),
+            gyro_bias_sf: Vec3::zeros(),
+        };
+        let settings = Settings::default();
+        let (mut seen_early, mut seen_late) =
+            (HandlebarCheck::default(), HandlebarCheck::default());
+        // One check sees the first half of the ride with the early solution and the rest with the
+        // latest; the other sees all of it with the latest. Blocks projected with the rotation of
+        // their time would mix two views, which no f_z term absorbs (a lateral wander of a
+        // rigid mount); kept raw, both checks hold the same sums.
+        for (k, (block, v)) in blocks(&truth, acc_bias, gyro_bias).into_iter().enumerate() {
+            let copy = Block {
+                acc_sf: block.acc_sf,
+                gyro_sf: block.gyro_sf,
+            };
+            let view = if k < 20 { &early } else { &latest };
+            seen_early.add_block(block, view, Some(v), &settings, true);
+            seen_late.add_block(copy, &latest, Some(v), &settings, true);
+        }
+        assert!(seen_early.lateral_wander.is_none() && seen_late.lateral_wander.is_none());
+        let (a, b) = (
+            seen_early.diagnostics(&latest),
+            seen_late.diagnostics(&latest),
+        );
+        assert_eq!(a.blocks, 40.0);
+        assert!(
+            (a.lateral_wander_deg - b.lateral_wander_deg).abs() < 1e-9,
+            "{a:?} {b:?}"
+        );
+        assert!((a.curvature_gain_mps2_per_radpm - b.curvature_gain_mps2_per_radpm).abs() < 1e-9);
+        // A rigid frame mount seen with its own rotation and biases: no wander, no curvature gain.
+        assert!(b.lateral_wander_deg < 1e-6, "{b:?}");
+        assert!(b.curvature_gain_mps2_per_radpm.abs() < 1e-6, "{b:?}");
+    }
+}
