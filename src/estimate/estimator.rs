@@ -818,13 +818,8 @@ impl Estimator {
         let Some(block) = self.evidence.handlebar.push(t, acc, gyro) else {
             return;
         };
-        let Some(r) = self.solution.rotation else {
+        let Some(view) = self.mount_view() else {
             return;
-        };
-        let view = View {
-            rotation: &r,
-            acc_bias_sf: self.solution.acc_bias_sf,
-            gyro_bias_sf: self.gyro_bias(),
         };
         // The lateral-wander test needs an accurate rotation: robust method only (the paper's
         // lateral axis can be several degrees off, which this test would take for wander).
@@ -840,11 +835,16 @@ impl Estimator {
 
     /// Diagnostics of the handlebar / rigidity regression.
     pub fn mount_diagnostics(&self) -> MountDiagnostics {
-        let Some(r) = &self.solution.rotation else {
-            return self.evidence.handlebar.diagnostics_unseen();
-        };
-        self.evidence.handlebar.diagnostics(&View {
-            rotation: r,
+        match self.mount_view() {
+            Some(view) => self.evidence.handlebar.diagnostics(&view),
+            None => self.evidence.handlebar.diagnostics_unseen(),
+        }
+    }
+
+    /// The current solution as the mount checks see it (once there is a rotation).
+    fn mount_view(&self) -> Option<View> {
+        Some(View {
+            rotation: self.solution.rotation?,
             acc_bias_sf: self.solution.acc_bias_sf,
             gyro_bias_sf: self.gyro_bias(),
         })

@@ -39,9 +39,6 @@ pub(crate) struct Evidence {
     pub forward_dirty: bool,
     /// Brakings in the consensus (not outliers).
     pub accepted_brakings: usize,
-    /// The factor the consensus's covariance is widened by for the tails its outlier cone cut
-    /// (computed with the consensus; `bound::truncation_factor`).
-    pub consensus_widening: f64,
     /// Σ over accepted sway windows of `Re c Re cᵀ + Im c Im cᵀ`.
     pub sway_matrix: Matrix3<f64>,
     /// Σ vec(M_k)·vec(M_k)ᵀ over the accepted sway windows (for the lateral axis's bound).

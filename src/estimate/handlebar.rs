@@ -67,8 +67,8 @@ pub(crate) struct Block {
 }
 
 /// What a solution says the regression is seen with: the rotation and the biases.
-pub(crate) struct View<'a> {
-    pub rotation: &'a Rotation3<f64>,
+pub(crate) struct View {
+    pub rotation: Rotation3<f64>,
     pub acc_bias_sf: Vec3,
     /// deg/s.
     pub gyro_bias_sf: Vec3,
@@ -85,7 +85,7 @@ fn raw_regressors(block: &Block, speed_mps: f64) -> SVector<f64, 8> {
     SVector::<f64, 8>::from_column_slice(&[1.0, inv_v, g.x, g.y, g.z, a.x, a.y, a.z])
 }
 
-impl View<'_> {
+impl View {
     /// The rows taking `s` to `(1, curvature rad/m, f_x, f_z, f_y)`, bike frame, biases removed.
     fn map(&self) -> SMatrix<f64, 5, 8> {
         let m = self.rotation.matrix();
@@ -258,14 +258,14 @@ mod tests {
         let truth = Rotation3::from_euler_angles(0.3, -0.2, 1.1);
         let (acc_bias, gyro_bias) = (Vec3::new(0.2, -0.1, 0.3), Vec3::new(1.0, -2.0, 0.5));
         let latest = View {
-            rotation: &truth,
+            rotation: truth,
             acc_bias_sf: acc_bias,
             gyro_bias_sf: gyro_bias,
         };
         // An early solution 4° off about x, before any bias was known.
         let early_rotation = Rotation3::from_euler_angles(4.0_f64.to_radians(), 0.0, 0.0) * truth;
         let early = View {
-            rotation: &early_rotation,
+            rotation: early_rotation,
             acc_bias_sf: Vec3::zeros(),
             gyro_bias_sf: Vec3::zeros(),
         };

@@ -8,13 +8,12 @@ use super::acceleration::{larger, FittedAxis};
 use super::bias::sensor_axes_known;
 use super::blocks::{jackknife_variance, MIN_BLOCKS};
 use super::bound::{
-    along, forward_covariance, lateral_variance, norm_quantile_95, student_factor,
-    truncation_factor, Z_95,
+    along, forward_covariance, lateral_variance, norm_quantile_95, student_factor, Z_95,
 };
 use super::evidence::Evidence;
 use super::remount::braking_split;
 use super::solve::{
-    angle_deg, forward_axis, lateral_axis_from_sway, lateral_axis_paper, rotation_2d, rotation_3d,
+    forward_axis, lateral_axis_from_sway, lateral_axis_paper, rotation_2d, rotation_3d,
     tangent_basis, SwayPlane,
 };
 use super::status::Status;
@@ -136,16 +135,6 @@ fn update_consensus(ev: &mut Evidence, s: &Settings) {
     let robust = s.method == Method::Robust;
     ev.forward = forward_axis(&ev.brakings, robust, s.braking_outlier_cone_deg);
     ev.forward_dirty = false;
-    ev.consensus_widening = match &ev.forward {
-        // The outlier cone cut the tails of the brakings' scatter (`solve::forward_axis`): the
-        // factor that widens it back, for the consensus as the answer and as the judge of the fit.
-        Some(f) if robust && ev.brakings.len() >= 3 => {
-            let kept = ev.brakings.iter().zip(&f.outlier).filter(|(_, o)| !**o);
-            let angles = kept.map(|(b, _)| angle_deg(&b.deceleration_sf, &-f.x_sf));
-            truncation_factor(angles, s.braking_outlier_cone_deg)
-        }
-        _ => 1.0,
-    };
     ev.accepted_brakings = ev
         .forward
         .as_ref()
@@ -207,7 +196,9 @@ fn forward(ev: &Evidence, s: &Settings, fit: Option<FittedAxis>) -> Option<Forwa
     // braking consensus at any angle short of a conflict (where the two differed by 2–20°, the
     // fit was the closer to the truth in every ride measured), and the consensus still guards
     // rigidity and bounds the fit through their disagreement.
-    out.covariance *= ev.consensus_widening;
+    // The outlier cone cut the tails of the brakings' scatter: widen it back, for the consensus
+    // as the answer and as the judge of the fit.
+    out.covariance *= f.widening;
     let mut disagreement = Matrix3::zeros();
     if let Some(fit) = fit {
         // Judged for the spans as measured too: the pitch correction must not talk a

@@ -3,6 +3,7 @@
 use nalgebra::{Matrix2, Matrix3, Rotation3, Vector2};
 
 use super::acceleration::LAGS_S;
+use super::bound::truncation_factor;
 use crate::frame::{rotation_from_bike_axes, Vec3};
 
 /// An accepted braking's deceleration vector.
@@ -25,6 +26,9 @@ pub(crate) struct ForwardAxis {
     pub spread_deg: f64,
     /// Which vectors are outliers against the consensus (robust only).
     pub outlier: Vec<bool>,
+    /// The factor the consensus's covariance is widened by for the tails the outlier cone cut
+    /// ([`truncation_factor`]; robust with three or more vectors, else 1).
+    pub widening: f64,
 }
 
 /// The angle between two vectors, deg (atan2 of |a×b| and a·b: exact at small angles too).
@@ -80,10 +84,20 @@ pub(crate) fn forward_axis(
             *o = vectors.len() >= 3 && angle_deg(&v.deceleration_sf, &dir) > cone_deg;
         }
     }
+    let widening = if robust && vectors.len() >= 3 {
+        let kept = vectors.iter().zip(&outlier).filter(|(_, o)| !**o);
+        truncation_factor(
+            kept.map(|(v, _)| angle_deg(&v.deceleration_sf, &dir)),
+            cone_deg,
+        )
+    } else {
+        1.0
+    };
     Some(ForwardAxis {
         x_sf: -dir,
         spread_deg: spread,
         outlier,
+        widening,
     })
 }
 
