@@ -23,9 +23,14 @@ fn estimate(ride: &SimulatedRide) -> Estimate {
     e.estimate()
 }
 
+/// The error against the mounting at the end of the ride (after a remount, the new one).
 fn orientation_error_deg(est: &Estimate, ride: &SimulatedRide) -> f64 {
     let e = from_rows(est.rotation_sf_to_bf.expect("an orientation")).expect("rotation");
-    let t = from_rows(ride.truth.rotation_sf_to_bf).expect("rotation");
+    let truth = &ride.truth;
+    let rows = truth
+        .rotation_after_remount_sf_to_bf
+        .unwrap_or(truth.rotation_sf_to_bf);
+    let t = from_rows(rows).expect("rotation");
     angle_between_deg(&e, &t)
 }
 

@@ -12,17 +12,26 @@
 //! spans gives `x_BF` as the direction of the `u` coefficient: ride-offs, pedalling surges,
 //! coasting and every braking all count, weighted by how much the speed changed.
 //!
+//! With a barometer, the road's grade θ adds `g·sin θ` along `x_BF` as well: the regressor is the
+//! forward force `u + g·sin θ̃`, with `sin θ̂` from the raw barometric altitude around the span's
+//! ends ([`super::slope::AltitudeTrack`]) drawn toward the ride's mean grade by the share of the
+//! grades' spread that is the barometer's noise rather than the road's ([`GradeShare`]). On a flat
+//! road the fit is the one on `u`; on hills the climbs and descents count as forward evidence too.
+//! A span waits in a queue until the barometer has read past its end.
+//!
 //! Why this is safe where a braking's vertical part is not: a road-grade change, and the bike
 //! pitching with it, move gravity in the sensor along `x_BF` itself, which changes only the length
 //! of the fitted coefficient, never its direction; noise in `u` (pulse timing, GPS) does the same.
 //! Spans with fast rotation (beyond [`MAX_RATE_DPS`]) are left out.
 
 use std::cell::Cell;
+use std::collections::VecDeque;
 use std::f64::consts::PI;
 
 use nalgebra::{Matrix3, Matrix4, SMatrix, SVector};
 
 use super::blocks::{Blocks, MIN_BLOCKS};
+use super::slope::StretchGrade;
 use super::solve::tangent_basis;
 
 use super::speed::SpeedUpdate;
@@ -185,16 +194,16 @@ pub(crate) struct FittedAxis {
 }
 
 impl LagFit {
-    /// Adds one span's regressors `p = (1, u, h, u²)` and mean specific force, pitch turned back
-    /// (`m`) and as measured (`measured`), sensor frame.
-    fn add(&mut self, span: &Span, p: &Regressors, m: &Vec3, measured: &Vec3) {
+    /// Adds one span's regressors `p = (1, u + g·sin θ̃, h, u²)` and mean specific force, pitch
+    /// turned back (`m`) and as measured (`measured`), sensor frame; `speeding_up` = `u ≥ 0`.
+    fn add(&mut self, span: &Span, p: &Regressors, m: &Vec3, measured: &Vec3, speeding_up: bool) {
         let mut one = Sums::default();
         one.push(p, m);
         self.total = self.total + one;
         self.blocks.add(span.start_s, &one);
         let mut as_measured = Sums::default();
         as_measured.push(p, measured);
-        let half = usize::from(p[1] >= 0.0);
+        let half = usize::from(speeding_up);
         self.halves[half] = self.halves[half] + as_measured;
     }
 
@@ -371,12 +380,52 @@ impl PitchReference {
     }
 }
 
+/// A span's grade as the fit takes it: the barometric grade drawn toward the mean of the spans so
+/// far, `θ̃ = θ̄ + w·(θ̂ − θ̄)` with `w = S / (S + σ²)`: `σ²` the span's own barometric noise, `S`
+/// the spread of the grades over the spans less their mean noise (the road's share of the
+/// spread). Any `w` leaves the fitted axis's direction unbiased (the grade's force lies along
+/// `x_BF`, like `u`'s); this one weighs the grade's signal against the noise it brings, so a flat
+/// road or a noisy barometer leaves the fit on `u`, and it is the estimate whose error does not
+/// follow it, which gravity's `cos θ` part needs ([`AccelerationFit::add`]).
+#[derive(Debug, Clone, Copy, Default)]
+struct GradeShare {
+    n: f64,
+    sum: f64,
+    sum_sq: f64,
+    noise_sum: f64,
+}
+
+impl GradeShare {
+    /// Counts one span's barometric grade; returns the sine of the grade the fit takes for it.
+    fn estimate(&mut self, grade: &StretchGrade) -> f64 {
+        self.n += 1.0;
+        self.sum += grade.sine;
+        self.sum_sq += grade.sine * grade.sine;
+        self.noise_sum += grade.noise_variance;
+        let mean = self.sum / self.n;
+        let spread = self.sum_sq / self.n - mean * mean;
+        let road = (spread - self.noise_sum / self.n).max(0.0);
+        let w = if road > 0.0 {
+            road / (road + grade.noise_variance)
+        } else {
+            0.0
+        };
+        mean + w * (grade.sine - mean)
+    }
+}
+
+/// A span that waits for the barometer to read past its end, with its accelerometer at each lag.
+type PendingSpan = (Span, [LaggedMeans; LAGS_S.len()]);
+
 /// The fit over every span at each lag of [`LAGS_S`]; the lag whose residuals are smallest is the
 /// speedometer's.
 #[derive(Debug, Clone, Default)]
 pub(crate) struct AccelerationFit {
     fits: [LagFit; LAGS_S.len()],
     pitch: [PitchReference; LAGS_S.len()],
+    grade_share: [GradeShare; LAGS_S.len()],
+    /// Spans cut but not yet fitted, oldest first.
+    pending: VecDeque<PendingSpan>,
     pub spans: u64,
     /// [`Self::lag_index`] since the last span (nine solves; asked for several times between
     /// spans: per resolve, per braking, per snapshot).
@@ -387,13 +436,30 @@ pub(crate) struct AccelerationFit {
 }
 
 impl AccelerationFit {
-    /// Adds one span with the accelerometer at every lag (`means[k]` at `LAGS_S[k]`).
+    /// Queues a span with its accelerometer at every lag (`means[k]` at `LAGS_S[k]`) until
+    /// [`Self::pop_ready`] gives it back.
+    pub(crate) fn queue(&mut self, span: Span, means: [LaggedMeans; LAGS_S.len()]) {
+        self.pending.push_back((span, means));
+    }
+
+    /// The oldest queued span, if it ended at or before `ended_by_s`.
+    pub(crate) fn pop_ready(&mut self, ended_by_s: f64) -> Option<PendingSpan> {
+        if self.pending.front()?.0.end_s <= ended_by_s {
+            self.pending.pop_front()
+        } else {
+            None
+        }
+    }
+
+    /// Adds one span with the accelerometer at every lag (`means[k]` at `LAGS_S[k]`) and the
+    /// barometric grade under the accelerometer's window at that lag (`None` without one).
     /// Returns whether the span was taken (not one with fast rotation).
     pub(crate) fn add(
         &mut self,
         span: &Span,
         means: &[LaggedMeans; LAGS_S.len()],
         gravity_sf: &Vec3,
+        grades: &[Option<StretchGrade>; LAGS_S.len()],
     ) -> bool {
         let fast = means.iter().any(|m| m.rate_dps.norm() > MAX_RATE_DPS);
         if fast || gravity_sf.norm() == 0.0 {
@@ -401,14 +467,24 @@ impl AccelerationFit {
         }
         let g = STANDARD_GRAVITY_MPS2;
         let up = gravity_sf.normalize();
-        for ((fit, pitch), m) in self.fits.iter_mut().zip(&mut self.pitch).zip(means) {
+        let lags = self
+            .fits
+            .iter_mut()
+            .zip(&mut self.pitch)
+            .zip(&mut self.grade_share);
+        for (((fit, pitch), share), (m, grade)) in lags.zip(means.iter().zip(grades)) {
             let rate_up_sq = up.dot(&(m.rate_outer_dps2 * up)) * (PI / 180.0).powi(2);
             let lateral_sq = span.speed_mps * span.speed_mps * rate_up_sq;
             let h = (g * g + lateral_sq).sqrt() - g;
             let u = span.acceleration_mps2;
-            let p = Regressors::new(1.0, u, h, u * u);
-            let f = pitch.correct(span, m, gravity_sf, &up);
-            fit.add(span, &p, &f, &m.specific_force_mps2);
+            let sine = grade.map_or(0.0, |grade| share.estimate(&grade));
+            let p = Regressors::new(1.0, u + g * sine, h, u * u);
+            // Gravity on the grade is g·(sin θ·x + cos θ·z): the fit's constant holds g·z, the
+            // regressor the sin θ; the rest, g·(cos θ − 1) along z (≈ up), is taken out, else it
+            // would tilt the axis by the ride's mean grade.
+            let level = up * (g * ((1.0 - sine * sine).sqrt() - 1.0));
+            let f = pitch.correct(span, m, gravity_sf, &up) - level;
+            fit.add(span, &p, &f, &(m.specific_force_mps2 - level), u >= 0.0);
         }
         self.spans += 1;
         self.lag_index.set(None);
@@ -643,10 +719,96 @@ mod tests {
                     Matrix3::zeros()
                 },
             };
-            assert!(fit.add(&s, &[m; LAGS_S.len()], &gravity_sf));
+            assert!(fit.add(&s, &[m; LAGS_S.len()], &gravity_sf, &[None; LAGS_S.len()]));
         }
         let axis = fit.axis().expect("an axis");
         let tilt = axis.x_sf.angle(&(mount * Vec3::x())).to_degrees();
         assert!(tilt < 0.05, "{tilt:.3}° off");
+    }
+
+    /// A hilly ride: the grade (mean 3 %, spread 4 %) moves gravity in the sensor, and the rider
+    /// speeds up a little less than the road tilts. The spans' specific force as the sensor sees
+    /// it, with the barometric grade of each span (noise variance `noise`, and that much noise
+    /// added to the grade itself, by a fixed sequence).
+    fn hilly_fit(mount: &Rotation3<f64>, noise: f64, with_grade: bool) -> AccelerationFit {
+        let gravity_sf = mount * Vec3::new(0.0, 0.0, G);
+        let mut fit = AccelerationFit::default();
+        for k in 0..600 {
+            let x = f64::from(k);
+            let sine = 0.03 + 0.04 * (0.05 * x).sin();
+            let u = 0.25 * (0.71 * x).sin() - 0.5 * 0.04 * 0.05 * (0.05 * x).cos() * 20.0;
+            let s = Span {
+                start_s: 2.0 * x,
+                end_s: 2.0 * x + 2.0,
+                acceleration_mps2: u,
+                speed_mps: 6.0,
+            };
+            let cosine = (1.0 - sine * sine).sqrt();
+            let m = LaggedMeans {
+                specific_force_mps2: mount * Vec3::new(u + G * sine, 0.0, G * cosine),
+                rate_dps: Vec3::zeros(),
+                attitude_deg: Vec3::zeros(),
+                rate_outer_dps2: Matrix3::zeros(),
+            };
+            let measured = sine + noise.sqrt() * (1.9 * x).sin() * std::f64::consts::SQRT_2;
+            let grade = with_grade.then_some(StretchGrade {
+                sine: measured,
+                noise_variance: noise,
+            });
+            assert!(fit.add(&s, &[m; LAGS_S.len()], &gravity_sf, &[grade; LAGS_S.len()]));
+        }
+        fit
+    }
+
+    /// With the barometric grade as forward force, the climbs count as evidence and gravity's
+    /// `cos θ` part is taken out; left in the residuals, the mean grade (1.7°) tilts the axis by
+    /// most of itself (1.2° here), and with the noisy grade drawn toward 0 rather than toward the
+    /// mean, by 0.16°.
+    #[test]
+    fn the_grade_counts_as_forward_force_without_tilting_the_axis() {
+        let mount = Rotation3::from_euler_angles(0.2, 0.9, -0.4);
+        let truth = mount * Vec3::x();
+        let tilt = |fit: &AccelerationFit| {
+            let axis = fit.axis().expect("an axis");
+            axis.x_sf.angle(&truth).to_degrees()
+        };
+        let exact = hilly_fit(&mount, 0.0, true);
+        assert!(tilt(&exact) < 0.01, "{:.3}° off", tilt(&exact));
+        let noisy = hilly_fit(&mount, 0.01f64.powi(2), true);
+        assert!(tilt(&noisy) < 0.05, "{:.3}° off", tilt(&noisy));
+        // Without a barometer the fit is the one on `u` alone, and this ride's still holds.
+        let without = hilly_fit(&mount, 0.0, false);
+        assert!(tilt(&without) < 0.05, "{:.3}° off", tilt(&without));
+    }
+
+    /// The grade follows the road's share of the grades' spread: a flat road's barometric grades
+    /// are noise alone and give their mean; a hilly road's count nearly whole.
+    #[test]
+    fn the_grade_is_drawn_to_the_mean_by_the_noise_share_of_its_spread() {
+        let noise = StretchGrade {
+            sine: 0.0,
+            noise_variance: 0.02f64.powi(2),
+        };
+        let (mut flat, mut hilly) = (GradeShare::default(), GradeShare::default());
+        let (mut last_flat, mut last_hilly, mut measured, mut sum) = (0.0, 0.0, 0.0, 0.0);
+        for k in 0..401 {
+            let wobble = if k % 2 == 0 { 0.02 } else { -0.02 };
+            let x = f64::from(k);
+            measured = 0.01 + 0.06 * (0.05 * x).sin() + wobble;
+            sum += measured;
+            last_flat = flat.estimate(&StretchGrade {
+                sine: 0.01 + wobble,
+                ..noise
+            });
+            last_hilly = hilly.estimate(&StretchGrade {
+                sine: measured,
+                ..noise
+            });
+        }
+        assert!((last_flat - 0.01).abs() < 0.001, "{last_flat}");
+        // The road's spread 0.06²/2, the noise 0.02²: w ≈ 0.0018 / (0.0018 + 0.0004) ≈ 0.82.
+        let mean = sum / 401.0;
+        let w = (last_hilly - mean) / (measured - mean);
+        assert!(w > 0.75 && w < 0.88, "{w}");
     }
 }

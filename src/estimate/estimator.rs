@@ -16,7 +16,9 @@ use super::handlebar::{MountDiagnostics, View};
 use super::reasons::{reasons, Inputs};
 use super::remount::RemountWatch;
 use super::resolve::{acc_bias_known_sf, resolve, Context, Resolved, Solution};
-use super::slope::{grade_sine, AltitudeFilter};
+use super::slope::{
+    grade_sine, AltitudeFilter, AltitudeTrack, StretchGrade, SPAN_END_HALF_WINDOW_S,
+};
 use super::solve::BrakingVector;
 use super::speed::{SpeedTracker, SpeedUpdate};
 use super::standstill::{StandstillDetector, StandstillRun};
@@ -102,6 +104,8 @@ pub struct Estimator {
     sway: SwayAccumulator,
     standstill: StandstillDetector,
     altitude: AltitudeFilter,
+    /// The raw barometric altitudes of the last seconds, for the spans' grades.
+    altitude_track: AltitudeTrack,
     remount: RemountWatch,
     evidence: Evidence,
     log: EventLog,
@@ -135,6 +139,7 @@ impl Estimator {
             spans: SpanCutter::default(),
             standstill: StandstillDetector::default(),
             altitude: AltitudeFilter::default(),
+            altitude_track: AltitudeTrack::default(),
             remount: RemountWatch::default(),
             evidence: Evidence::new(),
             log: EventLog {
@@ -286,6 +291,7 @@ impl Estimator {
         if let Some(p) = sample.pressure_pa {
             let tau = self.settings.altitude_time_constant_s;
             if self.altitude.update(t, p, tau) {
+                self.altitude_track.push(t, p);
                 self.channels.pressure_seen = true;
             } else {
                 let message = "barometric pressure not finite or outside 20–120 kPa, ignored";
@@ -328,10 +334,10 @@ impl Estimator {
         if let Some(span) = self.spans.on_update(update) {
             self.evaluate_span(&span);
         }
+        self.fit_ready_spans();
     }
 
-    /// Adds a speed-change span to the acceleration fit; the solution follows every
-    /// [`RESOLVE_EVERY_SPANS`] spans (the other events resolve at once).
+    /// Queues a speed-change span for the acceleration fit with the accelerometer at every lag.
     fn evaluate_span(&mut self, span: &Span) {
         let gyro_bias = self.gyro_bias();
         let mut means = [LaggedMeans::default(); LAGS_S.len()];
@@ -351,12 +357,34 @@ impl Estimator {
                 rate_outer_dps2: w.mean_rate_outer_dps2,
             };
         }
-        let gravity = self.gravity_sf();
-        let fit = &mut self.evidence.acceleration;
-        let added = fit.add(span, &means, &gravity);
-        if added && fit.spans % RESOLVE_EVERY_SPANS == 0 && self.solution.rotation.is_some() {
-            self.resolve();
+        self.evidence.acceleration.queue(*span, means);
+    }
+
+    /// Fits the queued spans that the barometer has read past, with their grades; the solution
+    /// follows every [`RESOLVE_EVERY_SPANS`] spans (the other events resolve at once).
+    fn fit_ready_spans(&mut self) {
+        let ended_by_s = self.last_time_s - SPAN_END_HALF_WINDOW_S;
+        while let Some((span, means)) = self.evidence.acceleration.pop_ready(ended_by_s) {
+            let grades = self.span_grades(&span);
+            let gravity = self.gravity_sf();
+            let fit = &mut self.evidence.acceleration;
+            let added = fit.add(&span, &means, &gravity, &grades);
+            if added && fit.spans % RESOLVE_EVERY_SPANS == 0 && self.solution.rotation.is_some() {
+                self.resolve();
+            }
         }
+    }
+
+    /// The barometric grade under a span's accelerometer window at each lag (the accelerometer at
+    /// `t − lag` goes with the speed at `t`, and so does the altitude at `t − lag`).
+    fn span_grades(&self, span: &Span) -> [Option<StretchGrade>; LAGS_S.len()] {
+        let distance_m = span.speed_mps * (span.end_s - span.start_s);
+        let max_grade = self.settings.max_road_grade;
+        LAGS_S.map(|lag| {
+            let (start_s, end_s) = (span.start_s - lag, span.end_s - lag);
+            self.altitude_track
+                .grade(start_s, end_s, distance_m, max_grade)
+        })
     }
 
     /// Long-run mean accelerometer, sensor frame (≈ +g up).

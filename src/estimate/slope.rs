@@ -4,9 +4,99 @@
 //! low-passed with a first-order filter (time constant `altitude_time_constant_s`). The slope of a
 //! constant-speed event is the altitude change over the wheel distance of the same event:
 //! `sin θ = Δh / Δs`. Sign convention here: θ > 0 uphill (the paper's α has the opposite sign).
+//!
+//! The acceleration fit's spans are shorter (1–4 s), so they take the raw readings instead
+//! ([`AltitudeTrack`]): the mean altitude within [`SPAN_END_HALF_WINDOW_S`] of each end of the
+//! span, a window centred on the accelerometer's time (no filter lag), and the noise that leaves
+//! in the grade.
+
+use std::collections::VecDeque;
 
 pub use crate::atmosphere::altitude_from_pressure_m;
 use crate::limits::is_plausible_pressure_pa;
+
+/// Half-width of the window of raw readings averaged at each end of a span, s (a 25 Hz
+/// barometer gives 25 readings; a span of 1 s has windows that just touch).
+pub(crate) const SPAN_END_HALF_WINDOW_S: f64 = 0.5;
+/// How long raw readings are kept, s: the longest span (4 s), the largest speedometer lag (2 s)
+/// and the wait for the readings after a span's end, with room to spare.
+const TRACK_S: f64 = 12.0;
+
+/// The recent raw barometric altitudes, and the readings' noise.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct AltitudeTrack {
+    /// (time s, altitude m), oldest first, the last [`TRACK_S`].
+    readings: VecDeque<(f64, f64)>,
+    /// Σ ½(hₖ − hₖ₋₁)² over successive readings, m², and their count: the noise variance of one
+    /// reading (the road's own climb between two readings counts too, which errs on the safe side).
+    noise_sum_m2: f64,
+    noise_pairs: f64,
+}
+
+/// The barometric grade over a stretch: its sine and the variance the barometer's noise leaves
+/// in it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct StretchGrade {
+    pub sine: f64,
+    pub noise_variance: f64,
+}
+
+impl AltitudeTrack {
+    /// Adds one plausible reading (the caller checked the pressure).
+    pub(crate) fn push(&mut self, time_s: f64, pressure_pa: f64) {
+        let h = altitude_from_pressure_m(pressure_pa);
+        if let Some(&(_, previous)) = self.readings.back() {
+            self.noise_sum_m2 += 0.5 * (h - previous) * (h - previous);
+            self.noise_pairs += 1.0;
+        }
+        self.readings.push_back((time_s, h));
+        while self
+            .readings
+            .front()
+            .is_some_and(|&(t, _)| t < time_s - TRACK_S)
+        {
+            self.readings.pop_front();
+        }
+    }
+
+    /// The mean altitude of the readings within `half_width_s` of `time_s`, and how many.
+    fn mean_around(&self, time_s: f64, half_width_s: f64) -> Option<(f64, f64)> {
+        let (mut sum, mut n) = (0.0, 0.0);
+        for &(t, h) in self.readings.iter().rev() {
+            if t < time_s - half_width_s {
+                break;
+            }
+            if t <= time_s + half_width_s {
+                sum += h;
+                n += 1.0;
+            }
+        }
+        (n > 0.0).then(|| (sum / n, n))
+    }
+
+    /// The grade between `start_s` and `end_s` over `distance_m` of road: the mean altitudes
+    /// around both ends. `None` without readings at either end, without a noise estimate yet, or
+    /// beyond `max_grade`.
+    pub(crate) fn grade(
+        &self,
+        start_s: f64,
+        end_s: f64,
+        distance_m: f64,
+        max_grade: f64,
+    ) -> Option<StretchGrade> {
+        if self.noise_pairs < 1.0 || distance_m <= 0.0 {
+            return None;
+        }
+        let noise_m2 = self.noise_sum_m2 / self.noise_pairs;
+        let (h0, n0) = self.mean_around(start_s, SPAN_END_HALF_WINDOW_S)?;
+        let (h1, n1) = self.mean_around(end_s, SPAN_END_HALF_WINDOW_S)?;
+        let sine = (h1 - h0) / distance_m;
+        (sine.abs() <= max_grade).then(|| StretchGrade {
+            sine,
+            noise_variance: noise_m2 * (1.0 / n0 + 1.0 / n1) / (distance_m * distance_m),
+        })
+    }
+}
 
 /// Low-passed barometric altitude.
 #[derive(Debug, Clone, Copy, Default)]
@@ -76,5 +166,27 @@ mod tests {
         assert!((h - altitude_from_pressure_m(100_000.0)).abs() < 1e-9);
         assert_eq!(grade_sine(0.0, 0.0, 50.0, 2.0, 0.25), Some(0.04));
         assert_eq!(grade_sine(0.0, 0.0, 10.0, 5.0, 0.25), None);
+    }
+
+    /// A 25 Hz barometer on a 4 % climb at 5 m/s with ±0.2 m of alternating noise: the grade of a
+    /// 2-s span from the raw readings around its ends, with the noise the track measured.
+    #[test]
+    fn a_span_grade_comes_from_the_raw_readings_around_its_ends() {
+        let mut track = AltitudeTrack::default();
+        assert_eq!(track.grade(0.0, 1.0, 5.0, 0.25), None);
+        for k in 0..200 {
+            let t = f64::from(k) * 0.04;
+            let noise = if k % 2 == 0 { 0.2 } else { -0.2 };
+            let h = 0.04 * 5.0 * t + noise;
+            track.push(t, crate::atmosphere::pressure_from_altitude_pa(h));
+        }
+        let g = track.grade(3.0, 5.0, 10.0, 0.25).expect("a grade");
+        assert!((g.sine - 0.04).abs() < 0.01, "{g:?}");
+        // One reading's noise: ½(0.4 + 0.04·5·0.04)² ≈ 0.08 m²; 25 or 26 readings per end.
+        let expected = 0.08 * (2.0 / 25.0) / 100.0;
+        assert!((g.noise_variance / expected - 1.0).abs() < 0.1, "{g:?}");
+        // Nothing around a time the track has not seen, or beyond the grade limit.
+        assert_eq!(track.grade(3.0, 9.0, 10.0, 0.25), None);
+        assert_eq!(track.grade(3.0, 5.0, 0.5, 0.25), None);
     }
 }
