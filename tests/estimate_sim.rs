@@ -117,6 +117,26 @@ fn remount_unseen_by_brakings_is_no_confident_answer() {
     }
 }
 
+/// A loose mount whose speed changes' fit and brakings point 35–47° apart again and again (seed 6
+/// of the accuracy benchmark, once the fit took the barometric grade): each conflict restarted the
+/// evidence, too few brakings were left to judge their scatter, and the ride ended
+/// `orientation_found` 28° off with a bound of 18.5°. A second conflict now leaves the mount not
+/// rigid, and the brakings that then accumulate say so too.
+#[test]
+fn a_fit_that_conflicts_with_the_brakings_again_is_a_mount_that_is_not_rigid() {
+    let ride = ride("loose_mount", 6, 900.0);
+    let est = estimate(&ride);
+    assert_eq!(est.status, Status::NotCalibratable, "{:?}", est.reasons);
+    assert!(est.rotation_sf_to_bf.is_none());
+    let restarts: u64 = est
+        .warnings
+        .iter()
+        .filter(|w| w.code == "mounting_changed")
+        .map(|w| w.count)
+        .sum();
+    assert_eq!(restarts, 1, "{:?}", est.warnings);
+}
+
 /// A flat ride with short ramps (the `ramps` grade model, seed 1 of the accuracy benchmark): the
 /// grade changing within speed changes tilts the fit over every speed change, while the brakings,
 /// pitch-corrected each, point elsewhere; it said `calibrated`, 0.89° off with a 95 % bound of

@@ -15,7 +15,9 @@ use super::evidence::{Evidence, SwayAmplitude};
 use super::handlebar::{MountDiagnostics, View};
 use super::reasons::{reasons, Inputs};
 use super::remount::RemountWatch;
-use super::resolve::{acc_bias_known_sf, resolve, Context, Resolved, Solution};
+use super::resolve::{
+    acc_bias_known_sf, resolve, Context, Resolved, Solution, CONFLICTS_FOR_NOT_RIGID,
+};
 use super::slope::{
     grade_sine, AltitudeFilter, AltitudeTrack, StretchGrade, SPAN_END_HALF_WINDOW_S,
 };
@@ -122,6 +124,8 @@ pub struct Estimator {
     warnings: Warnings,
     time_to_orientation_s: Option<f64>,
     time_to_bias_s: Option<f64>,
+    /// Conflicts of the fit with the brakings so far (each restarted the evidence but the last).
+    conflicts: u32,
 }
 
 impl Estimator {
@@ -162,6 +166,7 @@ impl Estimator {
             warnings: Warnings::default(),
             time_to_orientation_s: None,
             time_to_bias_s: None,
+            conflicts: 0,
             settings,
         })
     }
@@ -931,6 +936,15 @@ impl Estimator {
                 self.restart_evidence(note, keep_from);
             }
             Resolved::Conflict { angle_deg } => {
+                self.conflicts += 1;
+                if self.conflicts >= CONFLICTS_FOR_NOT_RIGID {
+                    self.evidence.conflicts_again = Some(format!(
+                        "mount not rigid: the speed changes and the brakings point {angle_deg:.0}° \
+                         apart again after a restart"
+                    ));
+                    self.resolve();
+                    return;
+                }
                 let last = self.last_time_s;
                 let note = format!(
                     "t={last:.1} the speed changes and the brakings point {angle_deg:.0}° apart"

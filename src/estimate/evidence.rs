@@ -57,6 +57,9 @@ pub(crate) struct Evidence {
     pub acceleration: AccelerationFit,
     /// Handlebar and rigidity checks.
     pub handlebar: HandlebarCheck,
+    /// The fit and the brakings conflicted again after a restart: the mount is not rigid (the
+    /// reason, in words).
+    pub conflicts_again: Option<String>,
 }
 
 impl Evidence {

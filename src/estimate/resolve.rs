@@ -24,8 +24,15 @@ use crate::STANDARD_GRAVITY_MPS2;
 /// Beyond this angle the fit and the braking consensus cannot both hold for one mounting: a lag,
 /// a dip or a lever arm moves either by a few degrees, not tens. The sensor moved (a remount
 /// about the vertical, which gravity does not show, with too few brakings on one side to split
-/// them) or the mount is not rigid; the evidence restarts.
+/// them) or the mount is not rigid; the evidence restarts. A second conflict in one ride is a
+/// mount that is not rigid ([`CONFLICTS_FOR_NOT_RIGID`]).
 const FIT_CONFLICT_DEG: f64 = 20.0;
+
+/// Conflicts of the fit with the brakings in one ride that make the mount not rigid. A remount
+/// explains one, after which a rigid mount's fit and brakings agree again; on the accuracy
+/// benchmark (`cargo run --release --example accuracy`, 2026-12-24) no rigid ride of any variant
+/// had a second, and 61 of the 104 loose mounts had two or more.
+pub(crate) const CONFLICTS_FOR_NOT_RIGID: u32 = 2;
 
 /// What the last solve found (cached so that snapshots and `correct` are cheap).
 #[derive(Debug, Clone, Default)]
@@ -91,8 +98,10 @@ pub(crate) fn resolve(ev: &mut Evidence, ctx: &Context) -> Resolved {
         Method::Robust => ev.acceleration.axis(),
         Method::Paper => None,
     };
-    if let Some(angle_deg) = fit_conflict_deg(ev, fit.as_ref()) {
-        return Resolved::Conflict { angle_deg };
+    if ev.conflicts_again.is_none() {
+        if let Some(angle_deg) = fit_conflict_deg(ev, fit.as_ref()) {
+            return Resolved::Conflict { angle_deg };
+        }
     }
     let mut sol = Solution::default();
     if let Some(problem) = braking_rigidity(ev, s) {
@@ -107,7 +116,11 @@ pub(crate) fn resolve(ev: &mut Evidence, ctx: &Context) -> Resolved {
         }
     }
     if sol.not_rigid.is_none() {
-        sol.not_rigid = ev.handlebar.lateral_wander.clone();
+        sol.not_rigid = ev
+            .handlebar
+            .lateral_wander
+            .clone()
+            .or_else(|| ev.conflicts_again.clone());
     }
     if sol.not_rigid.is_some() {
         // Never a guess on a mount that is not rigid.
