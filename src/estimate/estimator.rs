@@ -295,8 +295,8 @@ impl Estimator {
         let t = sample.time_s;
         if let Some(p) = sample.pressure_pa {
             let tau = self.settings.altitude_time_constant_s;
-            if self.altitude.update(t, p, tau) {
-                self.altitude_track.push(t, p);
+            if let Some(altitude_m) = self.altitude.update(t, p, tau) {
+                self.altitude_track.push(t, altitude_m);
                 self.channels.pressure_seen = true;
             } else {
                 let message = "barometric pressure not finite or outside 20–120 kPa, ignored";

@@ -25,8 +25,13 @@ const TRACK_S: f64 = 12.0;
 /// The recent raw barometric altitudes, and the readings' noise.
 #[derive(Debug, Clone, Default)]
 pub(crate) struct AltitudeTrack {
-    /// (time s, altitude m), oldest first, the last [`TRACK_S`].
+    /// (time s, Σ altitude m of the readings before this one since the track began), oldest
+    /// first, the last [`TRACK_S`]: a window's mean is one difference.
     readings: VecDeque<(f64, f64)>,
+    /// Σ of every altitude pushed, m.
+    total_m: f64,
+    /// The last altitude pushed, m.
+    last_m: Option<f64>,
     /// Σ ½(hₖ − hₖ₋₁)² over successive readings, m², and their count: the noise variance of one
     /// reading (the road's own climb between two readings counts too, which errs on the safe side).
     noise_sum_m2: f64,
@@ -42,14 +47,15 @@ pub(crate) struct StretchGrade {
 }
 
 impl AltitudeTrack {
-    /// Adds one plausible reading (the caller checked the pressure).
-    pub(crate) fn push(&mut self, time_s: f64, pressure_pa: f64) {
-        let h = altitude_from_pressure_m(pressure_pa);
-        if let Some(&(_, previous)) = self.readings.back() {
-            self.noise_sum_m2 += 0.5 * (h - previous) * (h - previous);
+    /// Adds one reading's altitude, m.
+    pub(crate) fn push(&mut self, time_s: f64, altitude_m: f64) {
+        if let Some(previous) = self.last_m {
+            self.noise_sum_m2 += 0.5 * (altitude_m - previous) * (altitude_m - previous);
             self.noise_pairs += 1.0;
         }
-        self.readings.push_back((time_s, h));
+        self.last_m = Some(altitude_m);
+        self.readings.push_back((time_s, self.total_m));
+        self.total_m += altitude_m;
         while self
             .readings
             .front()
@@ -61,17 +67,15 @@ impl AltitudeTrack {
 
     /// The mean altitude of the readings within `half_width_s` of `time_s`, and how many.
     fn mean_around(&self, time_s: f64, half_width_s: f64) -> Option<(f64, f64)> {
-        let (mut sum, mut n) = (0.0, 0.0);
-        for &(t, h) in self.readings.iter().rev() {
-            if t < time_s - half_width_s {
-                break;
-            }
-            if t <= time_s + half_width_s {
-                sum += h;
-                n += 1.0;
-            }
+        let r = &self.readings;
+        let first = r.partition_point(|&(t, _)| t < time_s - half_width_s);
+        let end = r.partition_point(|&(t, _)| t <= time_s + half_width_s);
+        if end <= first {
+            return None;
         }
-        (n > 0.0).then(|| (sum / n, n))
+        let after = r.get(end).map_or(self.total_m, |&(_, before)| before);
+        let n = (end - first) as f64;
+        Some(((after - r[first].1) / n, n))
     }
 
     /// The grade between `start_s` and `end_s` over `distance_m` of road: the mean altitudes
@@ -106,10 +110,16 @@ pub(crate) struct AltitudeFilter {
 }
 
 impl AltitudeFilter {
-    /// Feeds one pressure reading; returns false when the pressure is not plausible (ignored).
-    pub(crate) fn update(&mut self, time_s: f64, pressure_pa: f64, time_constant_s: f64) -> bool {
+    /// Feeds one pressure reading; returns its altitude, m, or `None` when the pressure is not
+    /// plausible (ignored).
+    pub(crate) fn update(
+        &mut self,
+        time_s: f64,
+        pressure_pa: f64,
+        time_constant_s: f64,
+    ) -> Option<f64> {
         if !is_plausible_pressure_pa(pressure_pa) {
-            return false;
+            return None;
         }
         let h = altitude_from_pressure_m(pressure_pa);
         match self.altitude_m {
@@ -121,7 +131,7 @@ impl AltitudeFilter {
             }
         }
         self.last_time_s = time_s;
-        true
+        Some(h)
     }
 
     /// The filtered altitude, m, once any pressure was seen.
@@ -158,7 +168,7 @@ mod tests {
         let dh = altitude_from_pressure_m(101_324.0) - altitude_from_pressure_m(101_325.0);
         assert!((dh - 0.083).abs() < 0.002, "{dh}");
         let mut f = AltitudeFilter::default();
-        assert!(!f.update(0.0, f64::NAN, 1.0));
+        assert_eq!(f.update(0.0, f64::NAN, 1.0), None);
         for k in 0..1000 {
             f.update(k as f64 * 0.1, 100_000.0, 1.0);
         }
@@ -178,7 +188,7 @@ mod tests {
             let t = f64::from(k) * 0.04;
             let noise = if k % 2 == 0 { 0.2 } else { -0.2 };
             let h = 0.04 * 5.0 * t + noise;
-            track.push(t, crate::atmosphere::pressure_from_altitude_pa(h));
+            track.push(t, h);
         }
         let g = track.grade(3.0, 5.0, 10.0, 0.25).expect("a grade");
         assert!((g.sine - 0.04).abs() < 0.01, "{g:?}");
