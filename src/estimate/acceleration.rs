@@ -736,7 +736,7 @@ mod tests {
         for k in 0..600 {
             let x = f64::from(k);
             let sine = 0.03 + 0.04 * (0.05 * x).sin();
-            let u = 0.25 * (0.71 * x).sin() - 0.5 * 0.04 * 0.05 * (0.05 * x).cos() * 20.0;
+            let u = 0.25 * (0.71 * x).sin() - 0.02 * (0.05 * x).cos();
             let s = Span {
                 start_s: 2.0 * x,
                 end_s: 2.0 * x + 2.0,

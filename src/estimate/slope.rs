@@ -88,14 +88,14 @@ impl AltitudeTrack {
         distance_m: f64,
         max_grade: f64,
     ) -> Option<StretchGrade> {
-        if self.noise_pairs < 1.0 || distance_m <= 0.0 {
+        if self.noise_pairs < 1.0 {
             return None;
         }
         let noise_m2 = self.noise_sum_m2 / self.noise_pairs;
         let (h0, n0) = self.mean_around(start_s, SPAN_END_HALF_WINDOW_S)?;
         let (h1, n1) = self.mean_around(end_s, SPAN_END_HALF_WINDOW_S)?;
-        let sine = (h1 - h0) / distance_m;
-        (sine.abs() <= max_grade).then(|| StretchGrade {
+        let sine = grade_sine(0.0, h0, distance_m, h1, max_grade)?;
+        Some(StretchGrade {
             sine,
             noise_variance: noise_m2 * (1.0 / n0 + 1.0 / n1) / (distance_m * distance_m),
         })
