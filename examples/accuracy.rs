@@ -2,8 +2,9 @@
 //!
 //! `cargo run --release --example accuracy [-- MINUTES [SEEDS]]` simulates every scenario of
 //! `veloframe::sim` in every physics variant (`sim::variants()`: other sway, vibration, fork,
-//! lever-arm, bias, 1 kHz, GPS-speed, handlebar, grade and pitch models) with seeds 1..=SEEDS
-//! (default 15-minute rides, 8 seeds), runs both methods on each ride and prints one line per ride,
+//! lever-arm, bias, 1 kHz, GPS-speed, handlebar, grade and pitch models) with SEEDS seeds of its
+//! own (default 15-minute rides, 8 seeds: `1000·i + 1..=8` for the `i`-th scenario of
+//! `Scenario::names()`, the variants sharing them), runs both methods on each ride and prints one line per ride,
 //! then summaries per variant and per scenario for each method: worst and median orientation
 //! error, rms error about bike x / y / z, coverage (share of rides whose error is within
 //! `orientation_bound_95_deg`), the worst error and remaining bias of `calibrated` rides, the share
@@ -263,13 +264,18 @@ fn filter(var: &str, name: &str) -> bool {
 /// One ride to run: scenario, variant, seed.
 type Job = (&'static str, &'static str, Scenario, u64);
 
+/// Seeds of one scenario are `SEED_STRIDE·i + 1..=SEEDS`, `i` its place in `Scenario::names()`.
+/// The simulator draws the route, rider and mounting from the seed alone, so with the same seeds
+/// every scenario would ride the same eight routes with the same eight mountings, and a route
+/// that tilts the estimate would count thirteen times; each scenario rides its own. The variants
+/// of one scenario share its seeds: they compare physics models on the same rides.
+const SEED_STRIDE: u64 = 1000;
+
 fn jobs(seeds: u64) -> Vec<Job> {
     let mut jobs = Vec::new();
-    for name in Scenario::names()
-        .iter()
-        .copied()
-        .filter(|n| filter("ONLY", n))
-    {
+    let names = Scenario::names().iter().copied().enumerate();
+    for (index, name) in names.filter(|(_, n)| filter("ONLY", n)) {
+        let first_seed = SEED_STRIDE * index as u64 + 1;
         for variant in variants().iter().filter(|v| filter("VARIANTS", v.name)) {
             // This variant only changes the handlebar phone: elsewhere it repeats the baseline.
             if variant.name == "handlebar_ahead" && name != "handlebar_phone" {
@@ -279,7 +285,7 @@ fn jobs(seeds: u64) -> Vec<Job> {
             else {
                 continue;
             };
-            for seed in 1..=seeds {
+            for seed in first_seed..first_seed + seeds {
                 jobs.push((name, variant.name, scenario.clone(), seed));
             }
         }
@@ -433,7 +439,10 @@ fn main() {
     let args: Vec<String> = std::env::args().collect();
     let minutes: f64 = args.get(1).and_then(|a| a.parse().ok()).unwrap_or(15.0);
     let seeds: u64 = args.get(2).and_then(|a| a.parse().ok()).unwrap_or(8);
-    println!("veloframe accuracy benchmark: scenarios × variants × seeds 1..={seeds} × {minutes} min, both methods");
+    println!(
+        "veloframe accuracy benchmark: scenarios × variants × {seeds} seeds \
+         ({SEED_STRIDE}·i + 1..={seeds} for scenario i) × {minutes} min, both methods"
+    );
     println!("per ride: error° [about bike x y z] ±bound95 bias_g t_orient status");
     let all = simulate_all(minutes, seeds);
     if let Err(e) = dump(&all) {
