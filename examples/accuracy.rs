@@ -3,8 +3,9 @@
 //! `cargo run --release --example accuracy [-- MINUTES [SEEDS]]` simulates every scenario of
 //! `veloframe::sim` in every physics variant (`sim::variants()`: other sway, vibration, fork,
 //! lever-arm, bias, 1 kHz, GPS-speed, handlebar, grade and pitch models) with SEEDS seeds of its
-//! own (default 15-minute rides, 8 seeds: `1000·i + 1..=8` for the `i`-th scenario of
-//! `Scenario::names()`, the variants sharing them), runs both methods on each ride and prints one line per ride,
+//! own (default 15-minute rides, 8 seeds: `1000·i + 1` to `1000·i + 8` for the `i`-th scenario
+//! of `Scenario::names()`, its variants sharing them), runs both methods on each ride and prints
+//! one line per ride,
 //! then summaries per variant and per scenario for each method: worst and median orientation
 //! error, rms error about bike x / y / z, coverage (share of rides whose error is within
 //! `orientation_bound_95_deg`), the worst error and remaining bias of `calibrated` rides, the share
@@ -264,10 +265,10 @@ fn filter(var: &str, name: &str) -> bool {
 /// One ride to run: scenario, variant, seed.
 type Job = (&'static str, &'static str, Scenario, u64);
 
-/// Seeds of one scenario are `SEED_STRIDE·i + 1..=SEEDS`, `i` its place in `Scenario::names()`.
-/// The simulator draws the route, rider and mounting from the seed alone, so with the same seeds
-/// every scenario would ride the same eight routes with the same eight mountings, and a route
-/// that tilts the estimate would count thirteen times; each scenario rides its own. The variants
+/// Seeds of one scenario are `SEED_STRIDE·i + 1` to `SEED_STRIDE·i + SEEDS`, `i` its place in
+/// `Scenario::names()`. The simulator draws the route, rider and mounting from the seed alone, so
+/// with the same seeds every scenario would ride the same routes with the same mountings, and a
+/// route that tilts the estimate would count once per scenario; each scenario rides its own. The variants
 /// of one scenario share its seeds: they compare physics models on the same rides.
 const SEED_STRIDE: u64 = 1000;
 
@@ -441,7 +442,8 @@ fn main() {
     let seeds: u64 = args.get(2).and_then(|a| a.parse().ok()).unwrap_or(8);
     println!(
         "veloframe accuracy benchmark: scenarios × variants × {seeds} seeds \
-         ({SEED_STRIDE}·i + 1..={seeds} for scenario i) × {minutes} min, both methods"
+         ({SEED_STRIDE}·i + 1 to {SEED_STRIDE}·i + {seeds} for scenario i) × {minutes} min, \
+         both methods"
     );
     println!("per ride: error° [about bike x y z] ±bound95 bias_g t_orient status");
     let all = simulate_all(minutes, seeds);
