@@ -70,5 +70,9 @@ if [ $# -eq 1 ]; then
     [[ " ${STAGES[*]} " == *" $1 "* ]] || die "unknown stage $1; stages: ${STAGES[*]}"
     "stage_$1"
 else
-    for stage in "${STAGES[@]}"; do "stage_$stage"; done
+    for stage in "${STAGES[@]}"; do
+        started_s=$SECONDS
+        "stage_$stage"
+        say "stage $stage took $((SECONDS - started_s)) s"
+    done
 fi
