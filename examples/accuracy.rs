@@ -12,7 +12,8 @@
 //! of rides `calibrated`, and how many were flagged as turning with the handlebar.
 //!
 //! Environment: `ONLY=a,b` limits the scenarios, `VARIANTS=a,b` the variants; `SETTINGS='{json}'`
-//! overrides estimator settings; `VERBOSE=1` prints every ride's reasons and events; `JOBS=N`
+//! overrides estimator settings; `BAROMETER_HZ=1` samples every ride's barometer at that rate (a
+//! Bluetooth pressure sensor notifies about once a second); `VERBOSE=1` prints every ride's reasons and events; `JOBS=N`
 //! runs N rides at once (default: all cores); `DUMP=rides.csv` writes one row per ride and method
 //! (errors and bounds about each axis, bias error and bound) for analysis.
 
@@ -272,6 +273,15 @@ type Job = (&'static str, &'static str, Scenario, u64);
 /// of one scenario share its seeds: they compare physics models on the same rides.
 const SEED_STRIDE: u64 = 1000;
 
+/// `BAROMETER_HZ`: every ride's barometer at this rate instead of the scenario's.
+fn barometer_rate_hz() -> Option<f64> {
+    let value = std::env::var("BAROMETER_HZ").ok()?;
+    match value.parse::<f64>() {
+        Ok(rate_hz) if rate_hz > 0.0 => Some(rate_hz),
+        _ => panic!("BAROMETER_HZ={value}: expected a rate in Hz above 0"),
+    }
+}
+
 fn jobs(seeds: u64) -> Vec<Job> {
     let mut jobs = Vec::new();
     let names = Scenario::names().iter().copied().enumerate();
@@ -282,10 +292,14 @@ fn jobs(seeds: u64) -> Vec<Job> {
             if variant.name == "handlebar_ahead" && name != "handlebar_phone" {
                 continue;
             }
-            let Some(scenario) = Scenario::named(name).and_then(|s| s.with_variant(variant.name))
+            let Some(mut scenario) =
+                Scenario::named(name).and_then(|s| s.with_variant(variant.name))
             else {
                 continue;
             };
+            if let Some(rate_hz) = barometer_rate_hz() {
+                scenario.barometer_rate_hz = rate_hz;
+            }
             for seed in first_seed..first_seed + seeds {
                 jobs.push((name, variant.name, scenario.clone(), seed));
             }

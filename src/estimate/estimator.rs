@@ -18,9 +18,7 @@ use super::remount::RemountWatch;
 use super::resolve::{
     acc_bias_known_sf, resolve, Context, Resolved, Solution, CONFLICTS_FOR_NOT_RIGID,
 };
-use super::slope::{
-    grade_sine, AltitudeFilter, AltitudeTrack, StretchGrade, SPAN_END_HALF_WINDOW_S,
-};
+use super::slope::{grade_sine, AltitudeFilter, AltitudeTrack, StretchGrade};
 use super::solve::BrakingVector;
 use super::speed::{SpeedTracker, SpeedUpdate};
 use super::standstill::{StandstillDetector, StandstillRun};
@@ -368,7 +366,7 @@ impl Estimator {
     /// Fits the queued spans that the barometer has read past, with their grades; the solution
     /// follows every [`RESOLVE_EVERY_SPANS`] spans (the other events resolve at once).
     fn fit_ready_spans(&mut self) {
-        let ended_by_s = self.last_time_s - SPAN_END_HALF_WINDOW_S;
+        let ended_by_s = self.last_time_s - self.altitude_track.margin_s();
         while let Some((span, means)) = self.evidence.acceleration.pop_ready(ended_by_s) {
             let grades = self.span_grades(&span);
             let gravity = self.gravity_sf();
