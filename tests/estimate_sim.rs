@@ -176,22 +176,21 @@ fn brakings_scattered_by_vibration_give_way_to_the_fit() {
     assert!(bound <= 5.0, "a bound of {bound}° for {err}° off");
 }
 
-/// Rider-driven sway (the `rider_sway` model, seed 7 of the accuracy benchmark) moves roll and
+/// Rider-driven sway (the `rider_sway` model, seed 7 of the old benchmark seeds) moves roll and
 /// steer-yaw together, so the forward axis's own error turns the lateral axis about bike x: the
 /// ride said `calibrated`, 0.72° off about x with a 95 % bound about x of 0.37°. The forward axis's
-/// uncertainty is now carried into the roll's bound (`resolve::roll_from_forward`).
+/// uncertainty is carried into the roll's bound (`resolve::roll_from_forward`), and the sway
+/// plane now corrects the forward axis's yaw (`resolve::sway_yaw`): the ride is 0.03° off about x
+/// with a bound of 0.54°.
 #[test]
-fn the_forward_axis_uncertainty_reaches_the_roll_bound() {
+fn the_forward_axis_error_no_longer_turns_the_roll() {
     let ride = variant_ride("flat", "rider_sway", 7, 900.0);
     let est = estimate(&ride);
     let e = from_rows(est.rotation_sf_to_bf.expect("an orientation")).expect("rotation");
     let t = from_rows(ride.truth.rotation_sf_to_bf).expect("rotation");
     let about_x_deg = (e * t.inverse()).scaled_axis().x.to_degrees().abs();
     let bound_x_deg = est.orientation_bound_95_axes_deg.expect("bounds")[0];
-    assert!(
-        about_x_deg > 0.5,
-        "{about_x_deg}° about x: not the case this test is for"
-    );
+    assert!(about_x_deg <= 0.2, "{about_x_deg}° about x");
     assert!(
         about_x_deg <= bound_x_deg,
         "{about_x_deg}° about x beyond {bound_x_deg}°"

@@ -8,7 +8,7 @@ use super::acceleration::{larger, FittedAxis};
 use super::bias::sensor_axes_known;
 use super::blocks::{jackknife_variance, MIN_BLOCKS};
 use super::bound::{
-    along, forward_covariance, lateral_variance, norm_quantile_95, student_factor, Z_95,
+    along, forward_covariance, lateral_variance, norm_quantile_95, student_factor, CHI2_1_95, Z_95,
 };
 use super::evidence::Evidence;
 use super::remount::braking_split;
@@ -112,6 +112,10 @@ pub(crate) fn resolve(ev: &mut Evidence, ctx: &Context) -> Resolved {
     }
     if ev.accepted_brakings >= s.orientation_min_braking_events as usize {
         if let Some(fwd) = forward(ev, s, fit) {
+            let fwd = match s.method {
+                Method::Robust => sway_yaw(ev, fwd),
+                Method::Paper => fwd,
+            };
             orientation(ev, ctx, &fwd, &mut sol);
         }
     }
@@ -228,6 +232,74 @@ fn forward(ev: &Evidence, s: &Settings, fit: Option<FittedAxis>) -> Option<Forwa
     let project = Matrix3::identity() - out.x * out.x.transpose();
     out.covariance += project * disagreement * project;
     Some(out)
+}
+
+/// The forward axis turned about the vertical toward the sway's own lateral axis. The sway's
+/// rotations (roll and steer-yaw) lie in the bike's x–z plane, so its quietest direction — taken
+/// free, not ⊥ the forward axis — is bike y, and the forward axis must be ⊥ it: one scalar
+/// measurement of the forward axis's yaw, `x·y_sway = 0`, with the variance of the sway normal's
+/// component along x (delete-one-block jackknife of the sway matrix). Where the two agree within
+/// their noise (95 %), the forward axis's yaw moves by the measurement's inverse-variance share.
+fn sway_yaw(ev: &Evidence, fwd: Forward) -> Forward {
+    if ev.sway_blocks.len() < MIN_BLOCKS {
+        return fwd;
+    }
+    let e = ev.sway_matrix.symmetric_eigen();
+    let i = e.eigenvalues.imin();
+    let Some(y) = e.eigenvectors.column(i).into_owned().try_normalize(1e-12) else {
+        return fwd;
+    };
+    let x = fwd.x;
+    // Each block left out moves the normal by first-order perturbation, `Σ_j v_j (v_jᵀ B y) /
+    // (λ_j − λ_min)` over the other eigenvectors: three dot products a block instead of one
+    // eigen-decomposition a block (which made the bench's hour 30 % slower).
+    let others = [(i + 1) % 3, (i + 2) % 3].map(|j| {
+        let gap = e.eigenvalues[j] - e.eigenvalues[i];
+        (e.eigenvectors.column(j).into_owned(), gap)
+    });
+    if others.iter().any(|(_, gap)| *gap <= 0.0) {
+        return fwd;
+    }
+    let along_x = ev.sway_blocks.leave_one_out(&ev.sway_matrix).map(|rest| {
+        let by = (ev.sway_matrix - rest) * y;
+        let moved: f64 = others
+            .iter()
+            .map(|(v, gap)| v.dot(&x) * v.dot(&by) / gap)
+            .sum();
+        y.dot(&x) + moved
+    });
+    let Some((noise, blocks)) = jackknife_variance(along_x) else {
+        return fwd;
+    };
+    if blocks < MIN_BLOCKS || noise <= 0.0 {
+        return fwd;
+    }
+    // The yaw direction: the sway normal's part ⊥ the forward axis.
+    let Some(u) = (y - x * x.dot(&y)).try_normalize(1e-9) else {
+        return fwd;
+    };
+    let residual = -x.dot(&y) / u.dot(&y);
+    let prior = along(&fwd.covariance, &u);
+    // Two measurements that disagree beyond their noise (95 %): one of them carries an error its
+    // scatter does not show (a sway off the bike's x–z plane, a forward axis pushed sideways by
+    // every speed change), and which one cannot be told here. The measurement's variance then
+    // grows until the disagreement is at the 95 % edge, so the move shrinks as `1/residual`
+    // and stays continuous in it (a hard cut made the live replays and the file's estimate
+    // differ by 0.6°, one on each side of it).
+    let predicted = (prior + noise).max(residual * residual / CHI2_1_95);
+    // Only the yaw moves and only its variance shrinks: the forward axis's covariance between
+    // yaw and pitch (the fit's jackknife over a dozen blocks) is too rough to carry a yaw
+    // correction into the pitch.
+    let w = prior / predicted;
+    let x_new = (x + u * (w * residual)).normalize();
+    let shrink = Matrix3::identity() - u * u.transpose() * (1.0 - (1.0 - w).sqrt());
+    let covariance = shrink * fwd.covariance * shrink;
+    let project = Matrix3::identity() - x_new * x_new.transpose();
+    Forward {
+        x: x_new,
+        covariance: project * covariance * project,
+        brakings: fwd.brakings,
+    }
 }
 
 /// Combines `out` with the constant-speed slopes' axis when there is one and it agrees.
@@ -587,6 +659,7 @@ pub(crate) fn acc_bias_known_sf(sol: &Solution) -> [bool; 3] {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::estimate::evidence::SwayAmplitude;
 
     /// A consensus of `brakings` along x with an isotropic 1σ of `sigma_deg`.
     fn consensus(sigma_deg: f64, brakings: usize) -> Forward {
@@ -603,6 +676,69 @@ mod tests {
     fn fit_tilted(deg: f64) -> Vec3 {
         let a = deg.to_radians();
         Vec3::new(a.cos(), 0.0, a.sin())
+    }
+
+    /// Sway windows over `minutes` minutes whose rotations lie in the plane ⊥ `y` (roll about
+    /// `x`, steer-yaw about `y × x`), each window's plane tilted about `x` and the steer axis by
+    /// a fixed sequence of `scatter_deg` (so the blocks scatter and the jackknife sees it).
+    fn sway_evidence(x: &Vec3, y: &Vec3, minutes: usize, scatter_deg: f64) -> Evidence {
+        let mut ev = Evidence::default();
+        let steer = y.cross(x);
+        for k in 0..minutes * 20 {
+            let a = scatter_deg.to_radians() * (0.7 * k as f64).sin();
+            let b = scatter_deg.to_radians() * (1.3 * k as f64).cos();
+            let roll = x + y * a;
+            let yaw = steer + y * b;
+            let amplitude = SwayAmplitude {
+                re: roll * 10.0 + yaw * 2.0,
+                im: yaw * 4.0,
+            };
+            ev.add_sway(amplitude, 3.0 * k as f64, 3.0);
+        }
+        ev
+    }
+
+    /// A forward axis 1° off about bike z, with a 1σ of 0.6° across, against a sway that knows
+    /// bike y to about 0.1°: the yaw moves most of the way to the sway's, and its variance
+    /// shrinks to about the sway's; the pitch (about y) stays.
+    #[test]
+    fn the_sway_plane_turns_the_forward_axis_about_the_vertical() {
+        let (x_true, y) = (Vec3::x(), Vec3::y());
+        let ev = sway_evidence(&x_true, &y, 15, 0.3);
+        let mut fwd = consensus(0.6, 10);
+        let off = 1.0_f64.to_radians();
+        fwd.x = Vec3::new(off.cos(), off.sin(), 0.0);
+        let project = Matrix3::identity() - fwd.x * fwd.x.transpose();
+        let prior = 0.6_f64.to_radians().powi(2);
+        fwd.covariance = project * prior * project;
+        let before_z = along(&fwd.covariance, &Vec3::z());
+        let out = sway_yaw(&ev, fwd);
+        let yaw_deg = out.x.y.atan2(out.x.x).to_degrees();
+        assert!(yaw_deg.abs() < 0.15, "{yaw_deg:.3}° left about z");
+        let after = along(&out.covariance, &y);
+        assert!(after < 0.1 * prior, "1σ {:.3}°", after.sqrt().to_degrees());
+        assert!((along(&out.covariance, &Vec3::z()) - before_z).abs() < 1e-3 * before_z);
+    }
+
+    /// The same forward axis 3° off, sure of itself (0.1°): the two disagree far beyond their
+    /// noise, and the forward axis moves by `χ²·prior/residual` only (0.013°), where the plain
+    /// update would have moved it half way.
+    #[test]
+    fn a_sway_plane_that_disagrees_beyond_its_noise_hardly_moves_the_forward_axis() {
+        let (x_true, y) = (Vec3::x(), Vec3::y());
+        let ev = sway_evidence(&x_true, &y, 15, 0.3);
+        let mut fwd = consensus(0.1, 10);
+        let off = 3.0_f64.to_radians();
+        fwd.x = Vec3::new(off.cos(), off.sin(), 0.0);
+        let project = Matrix3::identity() - fwd.x * fwd.x.transpose();
+        fwd.covariance = project * 0.1_f64.to_radians().powi(2) * project;
+        let x = fwd.x;
+        let out = sway_yaw(&ev, fwd);
+        let moved_deg = out.x.angle(&x).to_degrees();
+        assert!(
+            moved_deg > 0.005 && moved_deg < 0.03,
+            "moved {moved_deg:.4}°"
+        );
     }
 
     #[test]
