@@ -241,39 +241,10 @@ fn forward(ev: &Evidence, s: &Settings, fit: Option<FittedAxis>) -> Option<Forwa
 /// component along x (delete-one-block jackknife of the sway matrix). Where the two agree within
 /// their noise (95 %), the forward axis's yaw moves by the measurement's inverse-variance share.
 fn sway_yaw(ev: &Evidence, fwd: Forward) -> Forward {
-    if ev.sway_blocks.len() < MIN_BLOCKS {
-        return fwd;
-    }
-    let e = ev.sway_matrix.symmetric_eigen();
-    let i = e.eigenvalues.imin();
-    let Some(y) = e.eigenvectors.column(i).into_owned().try_normalize(1e-12) else {
+    let Some((y, noise)) = free_sway_normal(ev, &fwd.x) else {
         return fwd;
     };
     let x = fwd.x;
-    // Each block left out moves the normal by first-order perturbation, `Σ_j v_j (v_jᵀ B y) /
-    // (λ_j − λ_min)` over the other eigenvectors: three dot products a block instead of one
-    // eigen-decomposition a block (which made the bench's hour 30 % slower).
-    let others = [(i + 1) % 3, (i + 2) % 3].map(|j| {
-        let gap = e.eigenvalues[j] - e.eigenvalues[i];
-        (e.eigenvectors.column(j).into_owned(), gap)
-    });
-    if others.iter().any(|(_, gap)| *gap <= 0.0) {
-        return fwd;
-    }
-    let along_x = ev.sway_blocks.leave_one_out(&ev.sway_matrix).map(|rest| {
-        let by = (ev.sway_matrix - rest) * y;
-        let moved: f64 = others
-            .iter()
-            .map(|(v, gap)| v.dot(&x) * v.dot(&by) / gap)
-            .sum();
-        y.dot(&x) + moved
-    });
-    let Some((noise, blocks)) = jackknife_variance(along_x) else {
-        return fwd;
-    };
-    if blocks < MIN_BLOCKS || noise <= 0.0 {
-        return fwd;
-    }
     // The yaw direction: the sway normal's part ⊥ the forward axis.
     let Some(u) = (y - x * x.dot(&y)).try_normalize(1e-9) else {
         return fwd;
@@ -300,6 +271,38 @@ fn sway_yaw(ev: &Evidence, fwd: Forward) -> Forward {
         covariance: project * covariance * project,
         brakings: fwd.brakings,
     }
+}
+
+/// The sway matrix's quietest direction, not held ⊥ the forward axis `x`, and the variance of its
+/// component along `x` (delete-one-block jackknife); `None` with too few blocks or a degenerate
+/// matrix.
+fn free_sway_normal(ev: &Evidence, x: &Vec3) -> Option<(Vec3, f64)> {
+    if ev.sway_blocks.len() < MIN_BLOCKS {
+        return None;
+    }
+    let e = ev.sway_matrix.symmetric_eigen();
+    let i = e.eigenvalues.imin();
+    let y = e.eigenvectors.column(i).into_owned().try_normalize(1e-12)?;
+    // Each block left out moves the normal by first-order perturbation, `Σ_j v_j (v_jᵀ B y) /
+    // (λ_j − λ_min)` over the other eigenvectors: three dot products a block instead of one
+    // eigen-decomposition a block (which made the bench's hour 30 % slower).
+    let others = [(i + 1) % 3, (i + 2) % 3].map(|j| {
+        let gap = e.eigenvalues[j] - e.eigenvalues[i];
+        (e.eigenvectors.column(j).into_owned(), gap)
+    });
+    if others.iter().any(|(_, gap)| *gap <= 0.0) {
+        return None;
+    }
+    let along_x = ev.sway_blocks.leave_one_out(&ev.sway_matrix).map(|rest| {
+        let by = (ev.sway_matrix - rest) * y;
+        let moved: f64 = others
+            .iter()
+            .map(|(v, gap)| v.dot(x) * v.dot(&by) / gap)
+            .sum();
+        y.dot(x) + moved
+    });
+    let (noise, blocks) = jackknife_variance(along_x)?;
+    (blocks >= MIN_BLOCKS && noise > 0.0).then_some((y, noise))
 }
 
 /// Combines `out` with the constant-speed slopes' axis when there is one and it agrees.

@@ -22,7 +22,7 @@ import { installMockBluetooth } from "./live/mock-bluetooth.mjs";
 
 const shared = sharedBrowserAndWasm();
 // Replay of a ride file against the same file through the dashboard binding: issue 11's goal,
-// 0.3° and ±1 braking (measured 0.27° and the file's 8 brakings, docs/live-page.md).
+// 0.3° and ±1 braking (measured 0.29° and the file's 8 brakings, docs/live-page.md).
 const REPLAY_VS_FILE_DEG = 0.3;
 const REPLAY_VS_FILE_BRAKINGS = 1;
 
