@@ -214,3 +214,41 @@ fn a_lagging_gps_speed_has_its_lag_found() {
         "lag {found} s, truth {truth} s"
     );
 }
+
+/// A barometer read once a second (a Bluetooth Environmental Sensing sensor) instead of 25 times:
+/// each span's grade is a line through the readings around it (`slope::AltitudeTrack`), so the
+/// speed changes' fit keeps the grade's evidence. With the mean of the readings within 0.5 s of
+/// each end (one or none at 1 Hz) the 1 Hz rides were 0.33° from the 25 Hz ones on average over
+/// these four and 0.68° from the truth (25 Hz: 0.45°); with the line 0.09° and 0.43° (0.38°).
+#[test]
+fn a_barometer_read_once_a_second_gives_nearly_the_same_mounting() {
+    let (mut apart_sum, mut error_sum) = (0.0, 0.0);
+    for seed in 1..=4 {
+        let scenario = Scenario::named("commute_hills").expect("scenario");
+        let sparse = Scenario {
+            barometer_rate_hz: 1.0,
+            ..scenario.clone()
+        };
+        let dense_ride = simulate(&scenario, seed, 600.0);
+        let sparse_ride = simulate(&sparse, seed, 600.0);
+        let (dense, sparse) = (estimate(&dense_ride), estimate(&sparse_ride));
+        let r = |e: &Estimate| from_rows(e.rotation_sf_to_bf.expect("a mounting")).expect("R");
+        apart_sum += angle_between_deg(&r(&dense), &r(&sparse));
+        error_sum += orientation_error_deg(&sparse, &sparse_ride);
+        eprintln!(
+            "seed {seed}: 1 Hz {:.3}° from 25 Hz; errors {:.3}° / {:.3}°",
+            angle_between_deg(&r(&dense), &r(&sparse)),
+            orientation_error_deg(&sparse, &sparse_ride),
+            orientation_error_deg(&dense, &dense_ride)
+        );
+    }
+    let (apart, error) = (apart_sum / 4.0, error_sum / 4.0);
+    assert!(
+        apart <= 0.2,
+        "1 Hz rides {apart:.3}° from the 25 Hz ones on average"
+    );
+    assert!(
+        error <= 0.45,
+        "1 Hz rides {error:.3}° from the truth on average"
+    );
+}
