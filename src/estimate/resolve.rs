@@ -704,16 +704,23 @@ mod tests {
     /// A forward axis 1° off about bike z, with a 1σ of 0.6° across, against a sway that knows
     /// bike y to about 0.1°: the yaw moves most of the way to the sway's, and its variance
     /// shrinks to about the sway's; the pitch (about y) stays.
-    #[test]
-    fn the_sway_plane_turns_the_forward_axis_about_the_vertical() {
-        let (x_true, y) = (Vec3::x(), Vec3::y());
-        let ev = sway_evidence(&x_true, &y, 15, 0.3);
-        let mut fwd = consensus(0.6, 10);
-        let off = 1.0_f64.to_radians();
+    /// A forward axis `off_deg` off about bike z with an isotropic 1σ of `sigma_deg` across it,
+    /// and 15 minutes of sway that knows bike y to about 0.1°.
+    fn yawed_forward(off_deg: f64, sigma_deg: f64) -> (Evidence, Forward) {
+        let ev = sway_evidence(&Vec3::x(), &Vec3::y(), 15, 0.3);
+        let mut fwd = consensus(sigma_deg, 10);
+        let off = off_deg.to_radians();
         fwd.x = Vec3::new(off.cos(), off.sin(), 0.0);
         let project = Matrix3::identity() - fwd.x * fwd.x.transpose();
+        fwd.covariance = project * sigma_deg.to_radians().powi(2) * project;
+        (ev, fwd)
+    }
+
+    #[test]
+    fn the_sway_plane_turns_the_forward_axis_about_the_vertical() {
+        let y = Vec3::y();
+        let (ev, fwd) = yawed_forward(1.0, 0.6);
         let prior = 0.6_f64.to_radians().powi(2);
-        fwd.covariance = project * prior * project;
         let before_z = along(&fwd.covariance, &Vec3::z());
         let out = sway_yaw(&ev, fwd);
         let yaw_deg = out.x.y.atan2(out.x.x).to_degrees();
@@ -728,13 +735,7 @@ mod tests {
     /// update would have moved it half way.
     #[test]
     fn a_sway_plane_that_disagrees_beyond_its_noise_hardly_moves_the_forward_axis() {
-        let (x_true, y) = (Vec3::x(), Vec3::y());
-        let ev = sway_evidence(&x_true, &y, 15, 0.3);
-        let mut fwd = consensus(0.1, 10);
-        let off = 3.0_f64.to_radians();
-        fwd.x = Vec3::new(off.cos(), off.sin(), 0.0);
-        let project = Matrix3::identity() - fwd.x * fwd.x.transpose();
-        fwd.covariance = project * 0.1_f64.to_radians().powi(2) * project;
+        let (ev, fwd) = yawed_forward(3.0, 0.1);
         let x = fwd.x;
         let out = sway_yaw(&ev, fwd);
         let moved_deg = out.x.angle(&x).to_degrees();
