@@ -13,9 +13,10 @@
 //! coasting and every braking all count, weighted by how much the speed changed.
 //!
 //! With a barometer, the road's grade θ adds `g·sin θ` along `x_BF` as well: the regressor is the
-//! forward force `u + g·sin θ̃`, with `sin θ̂` from the raw barometric altitude around the span's
-//! ends ([`super::slope::AltitudeTrack`]) drawn toward the ride's mean grade by the share of the
-//! grades' spread that is the barometer's noise rather than the road's ([`GradeShare`]). On a flat
+//! forward force `u + g·sin θ̃`, with `sin θ̂` from a line through the raw barometric altitudes
+//! around the span ([`super::slope::AltitudeTrack`]) drawn toward the ride's mean grade by the
+//! share of the grades' spread that is the barometer's noise rather than the road's
+//! ([`GradeShare`]). On a flat
 //! road the fit is the one on `u`; on hills the climbs and descents count as forward evidence too.
 //! A span waits in a queue until the barometer has read past its end.
 //!
