@@ -234,9 +234,10 @@ fn compare_seed(seed: u64, link: Link) -> (f64, f64, u64, u64) {
 }
 
 // The goal (issue 11) is 0.3° and ±1 braking; measured: see docs/live.md. The clean link meets it
-// (0.30°, the file's 8 brakings); with jitter and drops the bound is what the assembler reached
-// (0.51°; 0.28° since the span grades take 1 Hz pressure and the sway plane's yaw), so a regression
-// fails.
+// (0.295°, the file's 8 brakings: little margin, but the replay does not wander — the same stream
+// received 0.12–12.5 s later, as the page's replay starts at the ride clock's time, gave
+// 0.2944–0.2955°); with jitter and drops the bound is what the assembler reached (0.51°; 0.28°
+// since the span grades take 1 Hz pressure and the sway plane's yaw), so a regression fails.
 #[test]
 fn a_clean_link_comes_close_to_the_files_result() {
     let (apart, _, live, file) = compare(Link {

@@ -103,9 +103,9 @@ test("a ride file replayed as live at full speed gives the file's result, and it
   assert.ok(e?.rotation_sf_to_bf, `no mounting after the replay: ${e?.reasons?.join("; ")}`);
   const apart = geodesicDeg(e.rotation_sf_to_bf, file.rotation_sf_to_bf);
   t.diagnostic(
-    `replay of a 600 s ride at full speed: ${wallS.toFixed(1)} s wall time; ${apart.toFixed(2)}° from the file's result (live ${e.status}, ${e.events.braking_accepted} brakings; file ${file.status}, ${file.events.braking_accepted} brakings)`,
+    `replay of a 600 s ride at full speed: ${wallS.toFixed(1)} s wall time; ${apart.toFixed(3)}° from the file's result (live ${e.status}, ${e.events.braking_accepted} brakings; file ${file.status}, ${file.events.braking_accepted} brakings)`,
   );
-  assert.ok(apart < REPLAY_VS_FILE_DEG, `replay ${apart.toFixed(2)}° from the file's result`);
+  assert.ok(apart < REPLAY_VS_FILE_DEG, `replay ${apart.toFixed(3)}° from the file's result`);
   assert.ok(
     Math.abs(e.events.braking_accepted - file.events.braking_accepted) <= REPLAY_VS_FILE_BRAKINGS,
     `brakings: replay ${e.events.braking_accepted}, file ${file.events.braking_accepted}`,

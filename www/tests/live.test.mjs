@@ -26,7 +26,7 @@ const CSC_SERVICE = "00001816-0000-1000-8000-00805f9b34fb";
 // Mounting error allowed against the ride's truth once the estimator is in the build, degrees.
 const MOUNTING_TOLERANCE_DEG = 5;
 // The simulated 10-minute ride, live against its file: issue 11's goal, 0.3° and ±1 braking
-// (measured 0.28° and the file's 8 brakings, docs/live-page.md).
+// (measured 0.29° and the file's 8 brakings, docs/live-page.md).
 const LIVE_VS_FILE_DEG = 0.3;
 const LIVE_VS_FILE_BRAKINGS = 1;
 
@@ -359,10 +359,10 @@ test("a simulated 10-minute ride (veloframe::sim) streamed live gives the file's
   const error = geodesicDeg(e.rotation_sf_to_bf, truth.rotation_sf_to_bf);
   const apart = geodesicDeg(e.rotation_sf_to_bf, file.rotation_sf_to_bf);
   t.diagnostic(
-    `simulated commute_hills seed 7, 600 s: live ${apart.toFixed(2)}° from the file's result (live ${error.toFixed(2)}° from truth, ${e.status}, ${e.events.braking_accepted} brakings; file ${geodesicDeg(file.rotation_sf_to_bf, truth.rotation_sf_to_bf).toFixed(2)}°, ${file.status}, ${file.events.braking_accepted} brakings), replay ${wallS.toFixed(1)} s wall time`,
+    `simulated commute_hills seed 7, 600 s: live ${apart.toFixed(3)}° from the file's result (live ${error.toFixed(2)}° from truth, ${e.status}, ${e.events.braking_accepted} brakings; file ${geodesicDeg(file.rotation_sf_to_bf, truth.rotation_sf_to_bf).toFixed(2)}°, ${file.status}, ${file.events.braking_accepted} brakings), replay ${wallS.toFixed(1)} s wall time`,
   );
   // Issue 11 asks 0.3° and ±1 braking (docs/live.md).
-  assert.ok(apart < LIVE_VS_FILE_DEG, `live is ${apart.toFixed(2)}° from the file's result`);
+  assert.ok(apart < LIVE_VS_FILE_DEG, `live is ${apart.toFixed(3)}° from the file's result`);
   assert.ok(
     Math.abs(e.events.braking_accepted - file.events.braking_accepted) <= LIVE_VS_FILE_BRAKINGS,
     `brakings: live ${e.events.braking_accepted}, file ${file.events.braking_accepted}`,
