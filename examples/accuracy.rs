@@ -13,8 +13,8 @@
 //!
 //! Environment: `ONLY=a,b` limits the scenarios, `VARIANTS=a,b` the variants; `SETTINGS='{json}'`
 //! overrides estimator settings; `BAROMETER_HZ=1` samples every ride's barometer at that rate (a
-//! Bluetooth pressure sensor notifies about once a second); `VERBOSE=1` prints every ride's reasons and events; `JOBS=N`
-//! runs N rides at once (default: all cores); `DUMP=rides.csv` writes one row per ride and method
+//! Bluetooth pressure sensor notifies about once a second); `VERBOSE=1` prints every ride's
+//! reasons and events; `JOBS=N` runs N rides at once (default: all cores); `DUMP=rides.csv` writes one row per ride and method
 //! (errors and bounds about each axis, bias error and bound) for analysis.
 
 use nalgebra::Rotation3;
@@ -269,8 +269,8 @@ type Job = (&'static str, &'static str, Scenario, u64);
 /// Seeds of one scenario are `SEED_STRIDE·i + 1` to `SEED_STRIDE·i + SEEDS`, `i` its place in
 /// `Scenario::names()`. The simulator draws the route, rider and mounting from the seed alone, so
 /// with the same seeds every scenario would ride the same routes with the same mountings, and a
-/// route that tilts the estimate would count once per scenario; each scenario rides its own. The variants
-/// of one scenario share its seeds: they compare physics models on the same rides.
+/// route that tilts the estimate would count once per scenario; each scenario rides its own. The
+/// variants of one scenario share its seeds: they compare physics models on the same rides.
 const SEED_STRIDE: u64 = 1000;
 
 /// `BAROMETER_HZ`: every ride's barometer at this rate instead of the scenario's.
@@ -284,6 +284,7 @@ fn barometer_rate_hz() -> Option<f64> {
 
 fn jobs(seeds: u64) -> Vec<Job> {
     let mut jobs = Vec::new();
+    let barometer_rate_hz = barometer_rate_hz();
     let names = Scenario::names().iter().copied().enumerate();
     for (index, name) in names.filter(|(_, n)| filter("ONLY", n)) {
         let first_seed = SEED_STRIDE * index as u64 + 1;
@@ -297,7 +298,7 @@ fn jobs(seeds: u64) -> Vec<Job> {
             else {
                 continue;
             };
-            if let Some(rate_hz) = barometer_rate_hz() {
+            if let Some(rate_hz) = barometer_rate_hz {
                 scenario.barometer_rate_hz = rate_hz;
             }
             for seed in first_seed..first_seed + seeds {

@@ -16,8 +16,8 @@
 //! forward force `u + g·sin θ̃`, with `sin θ̂` from a line through the raw barometric altitudes
 //! around the span ([`super::slope::AltitudeTrack`]) drawn toward the ride's mean grade by the
 //! share of the grades' spread that is the barometer's noise rather than the road's
-//! ([`GradeShare`]). On a flat
-//! road the fit is the one on `u`; on hills the climbs and descents count as forward evidence too.
+//! ([`GradeShare`]). On a flat road the fit is the one on `u`; on hills the climbs and descents
+//! count as forward evidence too.
 //! A span waits in a queue until the barometer has read past its end.
 //!
 //! Why this is safe where a braking's vertical part is not: a road-grade change, and the bike

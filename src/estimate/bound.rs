@@ -24,7 +24,6 @@ use crate::frame::Vec3;
 
 /// Standard normal 97.5 % quantile (two-sided 95 %).
 pub(crate) const Z_95: f64 = 1.959_964;
-
 /// The 95 % point of the χ² distribution with one degree of freedom (= `Z_95²`).
 pub(crate) const CHI2_1_95: f64 = Z_95 * Z_95;
 /// Per-braking direction scatter assumed while only one braking is known, deg.

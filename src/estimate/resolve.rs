@@ -701,9 +701,6 @@ mod tests {
         ev
     }
 
-    /// A forward axis 1° off about bike z, with a 1σ of 0.6° across, against a sway that knows
-    /// bike y to about 0.1°: the yaw moves most of the way to the sway's, and its variance
-    /// shrinks to about the sway's; the pitch (about y) stays.
     /// A forward axis `off_deg` off about bike z with an isotropic 1σ of `sigma_deg` across it,
     /// and 15 minutes of sway that knows bike y to about 0.1°.
     fn yawed_forward(off_deg: f64, sigma_deg: f64) -> (Evidence, Forward) {
@@ -716,6 +713,9 @@ mod tests {
         (ev, fwd)
     }
 
+    /// A forward axis 1° off about bike z, with a 1σ of 0.6° across, against a sway that knows
+    /// bike y to about 0.1°: the yaw moves most of the way to the sway's, and its variance
+    /// shrinks to about the sway's; the pitch (about y) stays.
     #[test]
     fn the_sway_plane_turns_the_forward_axis_about_the_vertical() {
         let y = Vec3::y();
