@@ -263,7 +263,17 @@ fn sway_yaw(ev: &Evidence, fwd: Forward) -> Forward {
     // correction into the pitch.
     let w = prior / predicted;
     let x_new = (x + u * (w * residual)).normalize();
-    let shrink = Matrix3::identity() - u * u.transpose() * (1.0 - (1.0 - w).sqrt());
+    // Which one errs cannot be told either, so the yaw's variance grows with the disagreement:
+    // by the Particle Data Group's scale factor S² = χ²/(N − 1) (here N = 2) where the two
+    // differ by more than their 1σ, but to no more than the variance of the two readings taken
+    // as a mixture, the sway right with probability `w` (`w(1 − w)·residual²` on top). The
+    // scale alone grows without end: on sways 10–50° off the bike's x–z plane it made bounds of
+    // 50–220° on rides 0.3–1° off; the mixture's widening stays below 2.2 times.
+    let scale = (residual * residual / (prior + noise)).max(1.0);
+    let merged = prior * (1.0 - w);
+    let mixture = merged + w * (1.0 - w) * residual * residual;
+    let kept = (merged * scale).min(mixture) / prior;
+    let shrink = Matrix3::identity() - u * u.transpose() * (1.0 - kept.sqrt());
     let covariance = shrink * fwd.covariance * shrink;
     let project = Matrix3::identity() - x_new * x_new.transpose();
     Forward {
@@ -742,6 +752,37 @@ mod tests {
         assert!(
             moved_deg > 0.005 && moved_deg < 0.03,
             "moved {moved_deg:.4}°"
+        );
+    }
+
+    /// A forward axis 1° off about z and sure of itself (0.2°), against the sway's 0.1°: they
+    /// disagree by 4.5σ and the result moves 0.15° towards the sway; its yaw's 95 % bound
+    /// grows to the mixture's, 0.79° (with the variance merely shrunk it was 0.36°).
+    #[test]
+    fn a_disagreement_with_the_sway_plane_widens_the_yaw_bound() {
+        let (ev, fwd) = yawed_forward(1.0, 0.2);
+        let out = sway_yaw(&ev, fwd);
+        let bound_deg = along(&out.covariance, &Vec3::y()).sqrt().to_degrees() * Z_95;
+        let to_sway_deg = out.x.angle(&Vec3::x()).to_degrees();
+        assert!(
+            bound_deg > 0.9 * to_sway_deg && bound_deg < to_sway_deg,
+            "bound {bound_deg:.3}°, to the sway {to_sway_deg:.3}°"
+        );
+    }
+
+    /// The same forward axis 3° off and sure to 0.1°, so the sway is taken as the one that errs
+    /// (it moves the axis 0.013°): the yaw's bound grows, but by no more than the mixture's
+    /// `√(1 + χ²)` ≈ 2.2 times the fit's own.
+    #[test]
+    fn a_sway_plane_far_off_widens_the_yaw_bound_a_bounded_amount() {
+        let (ev, fwd) = yawed_forward(3.0, 0.1);
+        let before_deg = along(&fwd.covariance, &Vec3::y()).sqrt().to_degrees() * Z_95;
+        let out = sway_yaw(&ev, fwd);
+        let after_deg = along(&out.covariance, &Vec3::y()).sqrt().to_degrees() * Z_95;
+        let ratio = after_deg / before_deg;
+        assert!(
+            ratio > 1.5 && ratio < 2.25,
+            "{before_deg:.3}° → {after_deg:.3}°"
         );
     }
 
