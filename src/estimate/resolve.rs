@@ -258,7 +258,7 @@ fn sway_yaw(ev: &Evidence, fwd: Forward) -> Forward {
     // and stays continuous in it (a hard cut made the live replays and the file's estimate
     // differ by 0.6°, one on each side of it).
     let predicted = (prior + noise).max(residual * residual / CHI2_1_95);
-    // Only the yaw moves and only its variance shrinks: the forward axis's covariance between
+    // Only the yaw moves and only its variance changes: the forward axis's covariance between
     // yaw and pitch (the fit's jackknife over a dozen blocks) is too rough to carry a yaw
     // correction into the pitch.
     let w = prior / predicted;
@@ -781,7 +781,7 @@ mod tests {
         let after_deg = along(&out.covariance, &Vec3::y()).sqrt().to_degrees() * Z_95;
         let ratio = after_deg / before_deg;
         assert!(
-            ratio > 1.5 && ratio < 2.25,
+            ratio > 2.0 && ratio < 2.25,
             "{before_deg:.3}° → {after_deg:.3}°"
         );
     }
