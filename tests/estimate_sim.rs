@@ -197,6 +197,24 @@ fn the_forward_axis_error_no_longer_turns_the_roll() {
     );
 }
 
+/// On one `no_cadence` route (seed 6007 of the benchmark) every speed change pushes the forward
+/// axis sideways by about 1°, an error the fit's blocks all share; the sway plane's yaw disagrees
+/// with it far beyond their noise. The ride said `calibrated`, 0.93° off with a bound of 0.77°;
+/// the disagreement now widens the yaw's bound (`resolve::sway_yaw`) to 1.33°.
+#[test]
+fn a_forward_axis_the_sway_contradicts_is_not_calibrated_beyond_its_bound() {
+    let ride = variant_ride("no_cadence", "baseline", 6007, 900.0);
+    let est = estimate(&ride);
+    let err = orientation_error_deg(&est, &ride);
+    let bound = est.orientation_bound_95_deg.expect("a bound");
+    assert!(err <= bound, "{err}° off, beyond its bound of {bound}°");
+    let bound_z = est.orientation_bound_95_axes_deg.expect("bounds")[2];
+    assert!(
+        bound_z <= 1.5,
+        "a yaw bound of {bound_z}°: widened without end"
+    );
+}
+
 /// A GPS speedometer lags: the estimator finds a lag near the drawn one (seed 2: 1.41 s drawn,
 /// 1.0 s found — the fit's lags come in 0.25-s steps and a fix is itself a smoothed speed). The
 /// lag is chosen again as spans arrive: a choice that stopped following the fit would stay 0.
