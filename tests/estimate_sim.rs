@@ -200,7 +200,7 @@ fn the_forward_axis_error_no_longer_turns_the_roll() {
 /// On one `no_cadence` route (seed 6007 of the benchmark) every speed change pushes the forward
 /// axis sideways by about 1°, an error the fit's blocks all share; the sway plane's yaw disagrees
 /// with it far beyond their noise. The ride said `calibrated`, 0.93° off with a bound of 0.77°;
-/// the disagreement now widens the yaw's bound (`resolve::sway_yaw`) to 1.33°.
+/// the disagreement now widens the yaw's bound (`resolve::sway_yaw`), and the ride's is 1.33°.
 #[test]
 fn a_forward_axis_the_sway_contradicts_is_not_calibrated_beyond_its_bound() {
     let ride = variant_ride("no_cadence", "baseline", 6007, 900.0);
