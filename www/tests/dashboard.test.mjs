@@ -11,6 +11,7 @@ import {
   estimateInNode,
   wasm,
   geodesicDeg,
+  rotationEntriesApart,
   ARTIFACTS,
   ROOT,
 } from "./harness.mjs";
@@ -108,7 +109,7 @@ test("an uploaded simulated ride gives the truth's mounting within tolerance", a
   ]);
   const json = JSON.parse(readFileSync(await dl.path(), "utf8"));
   assert.equal(json.schema, "veloframe.calibration/1");
-  assert.ok(geodesicDeg(json.rotation_sf_to_bf, est.rotation_sf_to_bf) < 1e-6);
+  assert.ok(rotationEntriesApart(json.rotation_sf_to_bf, est.rotation_sf_to_bf) < 1e-12);
   const [csv] = await Promise.all([
     page.waitForEvent("download"),
     page.locator("#export-csv").click(),

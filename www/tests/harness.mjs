@@ -96,6 +96,14 @@ export function estimateInNode(vf, names, files) {
   }
 }
 
+/** The largest difference between two rotation matrices' entries (rows). For "the same
+ * rotation" use this, not `geodesicDeg`: the angle between two equal matrices is the acos of a
+ * trace that rounding leaves a few ulps off 3, up to 2e-6° (≥ 1e-6° for a quarter of random
+ * rotations), and a `< 1e-6°` check of an exported rotation failed once on that. */
+export function rotationEntriesApart(a, b) {
+  return Math.max(...a.flat().map((v, i) => Math.abs(v - b.flat()[i])));
+}
+
 /** Geodesic angle between two rotation matrices (rows), degrees. */
 export function geodesicDeg(a, b) {
   // trace(aᵀ·b) = Σ a_ij b_ij

@@ -14,6 +14,7 @@ import {
   newPage,
   openLive,
   geodesicDeg,
+  rotationEntriesApart,
   ARTIFACTS,
   CHROMIUM,
   ARGS,
@@ -99,14 +100,6 @@ test("a ride file replayed as live at full speed gives the file's result, and it
   const disabled = await replay(page, "commute_hills-7.csv", csv);
   const wallS = (Date.now() - started) / 1000;
   assert.ok(disabled, "#replay-start is disabled while the replay runs");
-  // The replay's end can be seen between two batches' updates: wait for the update that holds
-  // every row, so the estimate read here is the one the calibration below is exported from.
-  const fileRows = csv.trim().split("\n").length - 1;
-  await page.waitForFunction(
-    (n) => window.veloframeLive.samples === n && window.veloframeLive.status?.samples_held === 0,
-    fileRows,
-    { timeout: 20_000 },
-  );
   const e = await page.evaluate(() => window.veloframeLive.estimate);
   assert.ok(e?.rotation_sf_to_bf, `no mounting after the replay: ${e?.reasons?.join("; ")}`);
   const apart = geodesicDeg(e.rotation_sf_to_bf, file.rotation_sf_to_bf);
@@ -119,7 +112,7 @@ test("a ride file replayed as live at full speed gives the file's result, and it
     `brakings: replay ${e.events.braking_accepted}, file ${file.events.braking_accepted}`,
   );
   const rows = await page.evaluate(() => window.veloframeLive.samples);
-  assert.equal(rows, fileRows, "one row per file row");
+  assert.equal(rows, csv.trim().split("\n").length - 1, "one row per file row");
   // The wake lock was held during the replay and let go after it.
   const wake = await page.evaluate(() => window.__wake);
   assert.ok(wake.requests >= 1, JSON.stringify(wake));
@@ -131,7 +124,8 @@ test("a ride file replayed as live at full speed gives the file's result, and it
   ]);
   const calibration = JSON.parse(readFileSync(await dl.path(), "utf8"));
   assert.equal(calibration.schema, "veloframe.calibration/1");
-  assert.ok(geodesicDeg(calibration.rotation_sf_to_bf, e.rotation_sf_to_bf) < 1e-6);
+  const apartEntries = rotationEntriesApart(calibration.rotation_sf_to_bf, e.rotation_sf_to_bf);
+  assert.ok(apartEntries < 1e-12, `exported rotation off by ${apartEntries}`);
   assert.deepEqual(page.problems, []);
   await page.context().close();
 });

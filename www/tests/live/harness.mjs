@@ -5,7 +5,17 @@ import { before, after } from "node:test";
 import { launch, wasm } from "../harness.mjs";
 import { revolutionTimes as replayRevolutionTimes } from "../../replay.js";
 
-export { WWW, ROOT, ARTIFACTS, CHROMIUM, ARGS, launch, wasm, geodesicDeg } from "../harness.mjs";
+export {
+  WWW,
+  ROOT,
+  ARTIFACTS,
+  CHROMIUM,
+  ARGS,
+  launch,
+  wasm,
+  geodesicDeg,
+  rotationEntriesApart,
+} from "../harness.mjs";
 
 export const G = 9.80665;
 export const CANONICAL_HEADER =
