@@ -14,8 +14,9 @@
 //! Environment: `ONLY=a,b` limits the scenarios, `VARIANTS=a,b` the variants; `SETTINGS='{json}'`
 //! overrides estimator settings; `BAROMETER_HZ=1` samples every ride's barometer at that rate (a
 //! Bluetooth pressure sensor notifies about once a second); `VERBOSE=1` prints every ride's
-//! reasons and events; `JOBS=N` runs N rides at once (default: all cores); `DUMP=rides.csv` writes one row per ride and method
-//! (errors and bounds about each axis, bias error and bound) for analysis.
+//! reasons and events; `JOBS=N` runs N rides at once (default: all cores); `DUMP=rides.csv`
+//! writes one row per ride and method (errors and bounds about each axis, bias error and bound)
+//! for analysis.
 
 use nalgebra::Rotation3;
 use veloframe::estimate::{Estimate, Estimator, Method, Settings, Status};

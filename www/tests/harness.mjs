@@ -101,7 +101,8 @@ export function estimateInNode(vf, names, files) {
  * trace that rounding leaves a few ulps off 3, up to 2e-6° (≥ 1e-6° for a quarter of random
  * rotations), and a `< 1e-6°` check of an exported rotation failed once on that. */
 export function rotationEntriesApart(a, b) {
-  return Math.max(...a.flat().map((v, i) => Math.abs(v - b.flat()[i])));
+  const other = b.flat();
+  return Math.max(...a.flat().map((v, i) => Math.abs(v - other[i])));
 }
 
 /** Geodesic angle between two rotation matrices (rows), degrees. */
