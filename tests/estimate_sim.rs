@@ -270,3 +270,41 @@ fn a_barometer_read_once_a_second_gives_nearly_the_same_mounting() {
         "1 Hz rides {error:.3}° from the truth on average"
     );
 }
+
+/// A live page stamps its rows with its own clock (seconds since the page opened, plus the ride's
+/// start) and a logger may write Unix times, so the same ride can reach the estimator from any
+/// origin. The answer must be the same, bit for bit: before the estimator counted whole
+/// microseconds from the first sample, ties at window and span edges fell by the origin's last
+/// bits and moved the mounting by up to 0.01° and its bound by 1 %.
+#[test]
+fn the_estimate_does_not_depend_on_when_the_clock_started() {
+    for (name, seed) in [("commute_hills", 3), ("flat", 1001), ("motor_2d", 5)] {
+        let ride = ride(name, seed, 600.0);
+        let (a, a_events) = estimate_and_events(&ride.samples);
+        for offset_s in [0.1, 1234.567, 1.7e9] {
+            let mut shifted = ride.samples.clone();
+            for s in &mut shifted {
+                s.time_s += offset_s;
+            }
+            let (b, b_events) = estimate_and_events(&shifted);
+            assert_eq!(a, b, "{name} {seed}, offset {offset_s} s");
+            assert_eq!(a_events.len(), b_events.len());
+            for (ea, eb) in a_events.iter().zip(&b_events) {
+                // The events are in the caller's time: the shifted ride's are shifted.
+                let apart = (eb.start_s - offset_s - ea.start_s).abs();
+                assert!(
+                    apart < 1e-6,
+                    "{name} {seed}, offset {offset_s} s: {apart} s apart"
+                );
+            }
+        }
+    }
+}
+
+fn estimate_and_events(
+    samples: &[veloframe::Sample],
+) -> (Estimate, Vec<veloframe::estimate::Event>) {
+    let mut e = Estimator::new(Settings::default()).expect("defaults");
+    e.update_batch(samples);
+    (e.estimate(), e.events().to_vec())
+}

@@ -146,6 +146,17 @@ fn settings(ride: &SimulatedRide) -> LiveSettings {
 }
 
 fn live_estimate(ride: &SimulatedRide, link: Link, hold_s: f64) -> (Estimate, usize, u64) {
+    live_estimate_from(ride, link, hold_s, 0.0)
+}
+
+/// [`live_estimate`] with every notification received `start_s` later (a live page's replay
+/// starts at its ride clock's time).
+fn live_estimate_from(
+    ride: &SimulatedRide,
+    link: Link,
+    hold_s: f64,
+    start_s: f64,
+) -> (Estimate, usize, u64) {
     let mut stream = imu_frames(&ride.samples);
     stream.extend(sensor_notifications(
         &ride.samples,
@@ -158,12 +169,12 @@ fn live_estimate(ride: &SimulatedRide, link: Link, hold_s: f64) -> (Estimate, us
         ..settings(ride)
     })
     .unwrap();
-    live.push(SourceKind::VeloframeImuFormat, &FORMAT.encode(), 0.0)
+    live.push(SourceKind::VeloframeImuFormat, &FORMAT.encode(), start_s)
         .unwrap();
     let mut estimator = Estimator::new(Settings::default()).unwrap();
     let mut rows = 0;
     for (t, kind, bytes) in &stream {
-        live.push(*kind, bytes, *t).unwrap();
+        live.push(*kind, bytes, *t + start_s).unwrap();
         let settled = live.drain();
         rows += settled.len();
         estimator.update_batch(&settled);
@@ -249,6 +260,44 @@ fn a_clean_link_comes_close_to_the_files_result() {
         live.abs_diff(file) <= 1,
         "brakings: live {live}, file {file}"
     );
+}
+
+/// The same notifications received later give the same answer but for rounding: before the
+/// estimator counted whole microseconds from its first sample, the page's replay wandered by
+/// 0.001° with the time it started (0.2944–0.2955° from the file for starts 0.12–12.5 s later).
+#[test]
+fn a_replay_received_later_gives_the_same_answer() {
+    let ride = simulate(&Scenario::named("commute_hills").unwrap(), 7, 600.0);
+    let hold_s = LiveSettings::default().event_time_hold_s;
+    for link in [
+        Link {
+            jitter_s: 0.0,
+            drop_every: 0,
+        },
+        Link {
+            jitter_s: 0.1,
+            drop_every: 7,
+        },
+    ] {
+        let (first, _, _) = live_estimate_from(&ride, link, hold_s, 0.0);
+        for start_s in [0.12, 12.5, 3600.25] {
+            let (later, _, _) = live_estimate_from(&ride, link, hold_s, start_s);
+            let what = format!("received {start_s} s later, jitter {} s", link.jitter_s);
+            assert_eq!(first.status, later.status, "{what}");
+            assert_eq!(first.events, later.events, "{what}");
+            // The assembler's arithmetic on the receive times still rounds differently in the
+            // last bits; nothing else may differ.
+            let entries = |e: &Estimate| e.rotation_sf_to_bf.expect("a mounting").concat();
+            let apart = entries(&first)
+                .iter()
+                .zip(entries(&later))
+                .fold(0.0_f64, |m, (a, b)| m.max((a - b).abs()));
+            assert!(apart < 1e-12, "{what}: rotations {apart:e} apart");
+            let bound = |e: &Estimate| e.orientation_bound_95_deg.expect("a bound");
+            let bound_apart = (bound(&first) - bound(&later)).abs();
+            assert!(bound_apart < 1e-9, "{what}: bounds {bound_apart:e}° apart");
+        }
+    }
 }
 
 #[test]

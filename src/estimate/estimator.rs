@@ -11,6 +11,7 @@ use std::collections::BTreeMap;
 use super::acceleration::{LaggedMeans, Span, SpanCutter, LAGS_S};
 use super::bias::{expected_specific_force, ConstantSpeedDetector};
 use super::braking::{braking_vector, vectors_at_lags, BrakingCandidate, BrakingDetector};
+use super::clock::Clock;
 use super::evidence::{Evidence, SwayAmplitude};
 use super::handlebar::{MountDiagnostics, View};
 use super::reasons::{reasons, Inputs};
@@ -78,17 +79,20 @@ struct EventLog {
 }
 
 impl EventLog {
-    fn add(&mut self, event: Event, rejection: Option<Rejection>) -> usize {
+    /// Logs an event whose times are the estimator's (`clock`); the log holds the caller's.
+    fn add(&mut self, mut event: Event, rejection: Option<Rejection>, clock: &Clock) -> usize {
         if let Some(key) = rejection {
             *self.rejections.entry(key).or_insert(0) += 1;
         }
+        event.start_s = clock.user(event.start_s);
+        event.end_s = clock.user(event.end_s);
         self.events.push(event);
         self.events.len() - 1
     }
 
-    fn reject(&mut self, mut event: Event, key: Rejection, reason: String) {
+    fn reject(&mut self, mut event: Event, key: Rejection, reason: String, clock: &Clock) {
         event.reason = Some(reason);
-        self.add(event, Some(key));
+        self.add(event, Some(key), clock);
     }
 }
 
@@ -96,6 +100,8 @@ impl EventLog {
 #[derive(Debug, Clone)]
 pub struct Estimator {
     settings: Settings,
+    /// Sample times as the estimator counts them (whole microseconds from the first sample).
+    clock: Clock,
     recent: RecentImu,
     speed: SpeedTracker,
     braking: BrakingDetector,
@@ -131,6 +137,7 @@ impl Estimator {
     pub fn new(settings: Settings) -> Result<Estimator> {
         settings.validate()?;
         Ok(Estimator {
+            clock: Clock::default(),
             recent: RecentImu::new(settings.buffer_capacity()),
             sway: SwayAccumulator::new(settings.sway_capacity()),
             history: Vec::with_capacity(settings.history_max_snapshots.min(65_536)),
@@ -201,6 +208,10 @@ impl Estimator {
     /// Feeds one sample. Never panics; unusable samples are counted and skipped.
     pub fn update(&mut self, sample: &Sample) {
         self.samples_seen += 1;
+        let sample = &Sample {
+            time_s: self.clock.internal(sample.time_s),
+            ..*sample
+        };
         if !self.accept_sample(sample) {
             return;
         }
@@ -572,13 +583,16 @@ impl Estimator {
         self.samples_rejected += 1;
         let value = format!(
             "t={} acc={:?} gyro={:?}",
-            sample.time_s, sample.accelerometer_mps2, sample.gyroscope_dps
+            self.clock.user(sample.time_s),
+            sample.accelerometer_mps2,
+            sample.gyroscope_dps
         );
         self.push_warning(code, message, value);
     }
 
     fn warn(&mut self, code: &str, message: &str, time_s: f64, value: f64) {
-        self.push_warning(code, message, format!("t={time_s} value={value}"));
+        let t = self.clock.user(time_s);
+        self.push_warning(code, message, format!("t={t} value={value}"));
     }
 
     fn push_warning(&mut self, code: &str, message: &str, value: String) {
@@ -594,7 +608,8 @@ impl Estimator {
     fn time_gap(&mut self, t: f64, gap_s: f64) {
         let message =
             "time gap between samples longer than max_time_gap_s: event windows restarted";
-        self.push_warning("time_gap", message, format!("t={t} gap={gap_s:.3} s"));
+        let at = self.clock.user(t);
+        self.push_warning("time_gap", message, format!("t={at} gap={gap_s:.3} s"));
         self.braking.restart();
         self.constant_speed.restart();
         self.sway.restart();
@@ -633,7 +648,7 @@ impl Estimator {
         match (outcome.rejection, outcome.vector) {
             (None, Some(a)) => {
                 event.accepted = true;
-                let index = self.log.add(event, None);
+                let index = self.log.add(event, None, &self.clock);
                 // Only the robust method follows the lag.
                 let at_lags = match self.settings.method {
                     Method::Robust => vectors_at_lags(&self.recent, &c, gb, (lag_index, a)),
@@ -650,7 +665,7 @@ impl Estimator {
                 let (key, reason) =
                     rejection.unwrap_or((Rejection::BrakingWithoutVector, String::new()));
                 self.log.braking_rejected_at_detection += 1;
-                self.log.reject(event, key, reason);
+                self.log.reject(event, key, reason, &self.clock);
             }
         }
     }
@@ -680,7 +695,7 @@ impl Estimator {
         };
         let Some(stats) = stats else {
             let key = Rejection::ConstantSpeedLongerThanBuffer;
-            self.log.reject(event, key, key.name().into());
+            self.log.reject(event, key, key.name().into(), &self.clock);
             return;
         };
         let m = stats.mean_accelerometer_mps2;
@@ -691,18 +706,19 @@ impl Estimator {
                 event,
                 Rejection::Turning,
                 format!("turning ({turn:.1} °/s)"),
+                &self.clock,
             );
             return;
         }
         let (Some(h0), Some(h1)) = (start.altitude_m, end.altitude_m) else {
             let key = Rejection::NoBarometer;
-            self.log.reject(event, key, key.name().into());
+            self.log.reject(event, key, key.name().into(), &self.clock);
             return;
         };
         let Some(grade) = grade_sine(start.distance_m, h0, end.distance_m, h1, s.max_road_grade)
         else {
             let key = Rejection::ImplausibleGrade;
-            self.log.reject(event, key, key.name().into());
+            self.log.reject(event, key, key.name().into(), &self.clock);
             return;
         };
         let duration = end.time_s - start.time_s;
@@ -715,7 +731,7 @@ impl Estimator {
             .add_constant_speed(m, expected, duration, rotation.as_ref(), beta);
         self.log.constant_speed_events += 1;
         event.accepted = true;
-        self.log.add(event, None);
+        self.log.add(event, None, &self.clock);
         self.resolve();
     }
 
@@ -735,13 +751,15 @@ impl Estimator {
                 event,
                 Rejection::Turning,
                 format!("turning ({turn:.1} °/s)"),
+                &self.clock,
             );
             return;
         }
         if w.cadence_variation > s.sway_max_cadence_variation {
             let percent = 100.0 * w.cadence_variation;
             let reason = format!("cadence not steady (varies by {percent:.0} %)");
-            self.log.reject(event, Rejection::CadenceNotSteady, reason);
+            self.log
+                .reject(event, Rejection::CadenceNotSteady, reason, &self.clock);
             return;
         }
         let amplitude = SwayAmplitude { re: w.re, im: w.im };
@@ -758,6 +776,7 @@ impl Estimator {
                 ..event
             },
             None,
+            &self.clock,
         );
         let rotation = self.solution.rotation;
         let eta = self.settings.bias_gain_eta;
@@ -802,7 +821,7 @@ impl Estimator {
             reason: None,
             vector_sf: Some([g.x, g.y, g.z]),
         };
-        self.log.add(event, None);
+        self.log.add(event, None, &self.clock);
     }
 
     #[inline]
@@ -811,7 +830,8 @@ impl Estimator {
             .remount
             .check(t, self.sums.acc, self.sums.n, &self.settings)
         {
-            self.restart_evidence(format!("t={t:.1} gravity moved by {angle:.0}°"), 0);
+            let at = self.clock.user(t);
+            self.restart_evidence(format!("t={at:.1} gravity moved by {angle:.0}°"), 0);
         }
     }
 
@@ -895,7 +915,7 @@ impl Estimator {
         let sol = &self.solution;
         let g = self.gyro_bias();
         self.history.push(Snapshot {
-            time_s: t,
+            time_s: self.clock.user(t),
             rotation_sf_to_bf: sol.rotation.as_ref().map(rows),
             roll_pitch_yaw_deg: sol.rotation.as_ref().map(roll_pitch_yaw_deg),
             acc_bias_sf_mps2: [sol.acc_bias_sf.x, sol.acc_bias_sf.y, sol.acc_bias_sf.z],
@@ -928,7 +948,7 @@ impl Estimator {
             Resolved::Remounted { keep_from } => {
                 let t = self.evidence.brakings[keep_from].event_index;
                 let start = self.log.events.get(t).map(|e| e.start_s).unwrap_or(0.0);
-                let last = self.last_time_s;
+                let last = self.clock.user(self.last_time_s);
                 let note = format!("t={last:.1} brakings since t={start:.1} point elsewhere");
                 self.mark_braking_outliers();
                 self.restart_evidence(note, keep_from);
@@ -943,7 +963,7 @@ impl Estimator {
                     self.resolve();
                     return;
                 }
-                let last = self.last_time_s;
+                let last = self.clock.user(self.last_time_s);
                 let note = format!(
                     "t={last:.1} the speed changes and the brakings point {angle_deg:.0}° apart"
                 );

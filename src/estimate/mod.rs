@@ -44,6 +44,7 @@ mod bias;
 mod blocks;
 mod bound;
 mod braking;
+mod clock;
 mod estimator;
 mod evidence;
 mod handlebar;
