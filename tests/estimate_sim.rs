@@ -176,6 +176,20 @@ fn brakings_scattered_by_vibration_give_way_to_the_fit() {
     assert!(bound <= 5.0, "a bound of {bound}° for {err}° off");
 }
 
+/// A rigid mount on a rough road (the `rough_road` scenario, seed 9003 of the accuracy benchmark):
+/// its brakings' short windows scatter so widely that more than half fall outside the outlier
+/// cone, and the braking check alone called the mount "not rigid", telling the rider to fix a
+/// mount that was fine. With the fit over every speed change it is the fit's answer, 0.16° off,
+/// within its bound; the brakings' scatter only widens that bound.
+#[test]
+fn brakings_scattered_by_a_rough_road_do_not_make_a_rigid_mount_loose() {
+    let ride = ride("rough_road", 9003, 900.0);
+    let est = bounded_estimate(&ride);
+    assert_ne!(est.status, Status::NotCalibratable, "{:?}", est.reasons);
+    let outliers = est.events.rejections.get(&Rejection::BrakingOutlier);
+    assert!(outliers.is_some_and(|&n| n >= 3), "{:?}", est.events);
+}
+
 /// Rider-driven sway (the `rider_sway` model, seed 7 of the old benchmark seeds) moves roll and
 /// steer-yaw together, so the forward axis's own error turns the lateral axis about bike x: the
 /// ride said `calibrated`, 0.72° off about x with a 95 % bound about x of 0.37°. The forward axis's

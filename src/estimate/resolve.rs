@@ -107,7 +107,15 @@ pub(crate) fn resolve(ev: &mut Evidence, ctx: &Context) -> Resolved {
     if let Some(problem) = braking_rigidity(ev, s) {
         match problem {
             Rigidity::Split(k) => return Resolved::Remounted { keep_from: k },
-            Rigidity::NotRigid(reason) => sol.not_rigid = Some(reason),
+            // With the fit over every speed change, brakings that scatter without splitting are
+            // the road's vibration in their short windows, not a loose mount: the fit is the
+            // answer and their disagreement widens its bound, while a mount that moves shows in
+            // the lateral wander and in the fit's conflicts with the brakings. On the accuracy
+            // benchmark (`cargo run --release --example accuracy`, 2026-12-24) this verdict
+            // called 27 rigid rides not rigid (white vibration, rough roads, a rack), and
+            // without it all 104 loose mounts are still `not_calibratable`.
+            Rigidity::NotRigid(reason) if fit.is_none() => sol.not_rigid = Some(reason),
+            Rigidity::NotRigid(_) => {}
         }
     }
     if ev.accepted_brakings >= s.orientation_min_braking_events as usize {
@@ -755,6 +763,12 @@ mod tests {
         );
     }
 
+    /// The 95 % bound of the forward axis's yaw (its component along sensor y, which is bike y
+    /// in [`yawed_forward`]), deg.
+    fn yaw_bound_deg(covariance: &Matrix3<f64>) -> f64 {
+        along(covariance, &Vec3::y()).sqrt().to_degrees() * Z_95
+    }
+
     /// A forward axis 1° off about z and sure of itself (0.2°), against the sway's 0.1°: they
     /// disagree by 4.5σ and the result moves 0.15° towards the sway; its yaw's 95 % bound
     /// grows to the mixture's, 0.79° (with the variance merely shrunk it was 0.36°).
@@ -762,7 +776,7 @@ mod tests {
     fn a_disagreement_with_the_sway_plane_widens_the_yaw_bound() {
         let (ev, fwd) = yawed_forward(1.0, 0.2);
         let out = sway_yaw(&ev, fwd);
-        let bound_deg = along(&out.covariance, &Vec3::y()).sqrt().to_degrees() * Z_95;
+        let bound_deg = yaw_bound_deg(&out.covariance);
         let to_sway_deg = out.x.angle(&Vec3::x()).to_degrees();
         assert!(
             bound_deg > 0.9 * to_sway_deg && bound_deg < to_sway_deg,
@@ -776,9 +790,9 @@ mod tests {
     #[test]
     fn a_sway_plane_far_off_widens_the_yaw_bound_a_bounded_amount() {
         let (ev, fwd) = yawed_forward(3.0, 0.1);
-        let before_deg = along(&fwd.covariance, &Vec3::y()).sqrt().to_degrees() * Z_95;
+        let before_deg = yaw_bound_deg(&fwd.covariance);
         let out = sway_yaw(&ev, fwd);
-        let after_deg = along(&out.covariance, &Vec3::y()).sqrt().to_degrees() * Z_95;
+        let after_deg = yaw_bound_deg(&out.covariance);
         let ratio = after_deg / before_deg;
         assert!(
             ratio > 2.0 && ratio < 2.25,

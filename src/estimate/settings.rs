@@ -179,10 +179,12 @@ pub struct Settings {
     pub bias_min_constant_speed_events: u32,
     /// Auto mode: 2D when the lateral axis is within this angle of sensor +y, deg. Default 4.
     pub mode_2d_tolerance_deg: f64,
-    /// Mount not rigid when the RMS angle of braking vectors around their mean exceeds this, deg.
-    /// Default 12.
+    /// Mount not rigid when the RMS angle of braking vectors around their mean exceeds this, deg,
+    /// while there is no fit over every speed change (the paper's method, or too few spans yet;
+    /// with the fit, such brakings are only searched for a remount's split). Default 12.
     pub rigid_max_braking_spread_deg: f64,
-    /// Mount not rigid when more than this fraction of braking vectors are outliers. Default 0.5.
+    /// Mount not rigid when more than this fraction of braking vectors are outliers (same
+    /// condition). Default 0.5.
     pub rigid_max_outlier_fraction: f64,
     /// Rigidity is judged once this many brakings were accepted. Default 4.
     pub rigid_min_braking_events: u32,
