@@ -32,6 +32,17 @@ struct Link {
     drop_every: usize,
 }
 
+/// A link that delivers every notification on time.
+const CLEAN: Link = Link {
+    jitter_s: 0.0,
+    drop_every: 0,
+};
+/// ±100 ms of CSC latency and every seventh CSC notification lost.
+const JITTERED: Link = Link {
+    jitter_s: 0.1,
+    drop_every: 7,
+};
+
 /// A small deterministic generator (LCG) for the jitter.
 struct Lcg(u64);
 impl Lcg {
@@ -245,16 +256,13 @@ fn compare_seed(seed: u64, link: Link) -> (f64, f64, u64, u64) {
 }
 
 // The goal (issue 11) is 0.3° and ±1 braking; measured: see docs/live.md. The clean link meets it
-// (0.295°, the file's 8 brakings: little margin, but the replay does not wander — the same stream
-// received 0.12–12.5 s later, as the page's replay starts at the ride clock's time, gave
-// 0.2944–0.2955°); with jitter and drops the bound is what the assembler reached (0.51°; 0.28°
-// since the span grades take 1 Hz pressure and the sway plane's yaw), so a regression fails.
+// (0.286°, the file's 8 brakings: little margin, but the replay does not wander with its start,
+// `a_replay_received_later_gives_the_same_answer`); with jitter and drops the bound is what the
+// assembler reached (0.51°; 0.27° since the span grades take 1 Hz pressure, the sway plane's yaw
+// and the microsecond clock), so a regression fails.
 #[test]
 fn a_clean_link_comes_close_to_the_files_result() {
-    let (apart, _, live, file) = compare(Link {
-        jitter_s: 0.0,
-        drop_every: 0,
-    });
+    let (apart, _, live, file) = compare(CLEAN);
     assert!(apart <= 0.3, "live is {apart:.3}° from the file's result");
     assert!(
         live.abs_diff(file) <= 1,
@@ -269,16 +277,7 @@ fn a_clean_link_comes_close_to_the_files_result() {
 fn a_replay_received_later_gives_the_same_answer() {
     let ride = simulate(&Scenario::named("commute_hills").unwrap(), 7, 600.0);
     let hold_s = LiveSettings::default().event_time_hold_s;
-    for link in [
-        Link {
-            jitter_s: 0.0,
-            drop_every: 0,
-        },
-        Link {
-            jitter_s: 0.1,
-            drop_every: 7,
-        },
-    ] {
+    for link in [CLEAN, JITTERED] {
         let (first, _, _) = live_estimate_from(&ride, link, hold_s, 0.0);
         for start_s in [0.12, 12.5, 3600.25] {
             let (later, _, _) = live_estimate_from(&ride, link, hold_s, start_s);
@@ -302,10 +301,7 @@ fn a_replay_received_later_gives_the_same_answer() {
 
 #[test]
 fn jitter_of_100_ms_and_dropped_notifications_stay_close_to_the_files_result() {
-    let (apart, _, live, file) = compare(Link {
-        jitter_s: 0.1,
-        drop_every: 7,
-    });
+    let (apart, _, live, file) = compare(JITTERED);
     assert!(apart <= 0.55, "live is {apart:.3}° from the file's result");
     assert!(
         live.abs_diff(file) <= 1,
@@ -318,16 +314,7 @@ fn jitter_of_100_ms_and_dropped_notifications_stay_close_to_the_files_result() {
 #[test]
 #[ignore = "a measurement: about 10 s in release"]
 fn seeds_1_to_8() {
-    for link in [
-        Link {
-            jitter_s: 0.0,
-            drop_every: 0,
-        },
-        Link {
-            jitter_s: 0.1,
-            drop_every: 7,
-        },
-    ] {
+    for link in [CLEAN, JITTERED] {
         let (mut apart_sum, mut braking_sum, mut within) = (0.0, 0, 0);
         for seed in 1..=8 {
             let (apart, _, live, file) = compare_seed(seed, link);
