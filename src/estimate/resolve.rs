@@ -30,8 +30,9 @@ const FIT_CONFLICT_DEG: f64 = 20.0;
 
 /// Conflicts of the fit with the brakings in one ride that make the mount not rigid. A remount
 /// explains one, after which a rigid mount's fit and brakings agree again; on the accuracy
-/// benchmark (`cargo run --release --example accuracy`, 2026-12-24) no rigid ride of any variant
-/// had a second, and 61 of the 104 loose mounts had two or more.
+/// benchmark (`cargo run --release --example accuracy`, 2026-12-24) one rigid ride of 1,248 had a
+/// second (`motor_2d`/`white_vibration`/4001, 25° apart), and 61 of the 104 loose mounts had two
+/// or more.
 pub(crate) const CONFLICTS_FOR_NOT_RIGID: u32 = 2;
 
 /// What the last solve found (cached so that snapshots and `correct` are cheap).
