@@ -26,9 +26,11 @@ const CSC_SERVICE = "00001816-0000-1000-8000-00805f9b34fb";
 // Mounting error allowed against the ride's truth once the estimator is in the build, degrees.
 const MOUNTING_TOLERANCE_DEG = 5;
 // The simulated 10-minute ride, live against its file: issue 11's goal is 0.3° and ±1 braking.
-// Measured 0.294–0.295° until the estimator counted whole microseconds from its first sample,
-// 0.325° since (the file's 8 brakings): where ties at window and span edges fall moved it by
-// 0.03°, so the goal holds only to that, and this guard is set above it (docs/live-page.md).
+// Measured 0.294–0.295° in four CI runs before the estimator counted whole microseconds from its
+// first sample, 0.325° and 0.286° in the two after (the file's 8 brakings each time): this
+// stream's result varies between runs, by the page's timing of it (not traced; the replay's
+// does not), so the goal holds only to about 0.03° and this guard is set above it
+// (docs/live-page.md).
 const LIVE_VS_FILE_DEG = 0.35;
 const LIVE_VS_FILE_BRAKINGS = 1;
 
