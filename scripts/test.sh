@@ -5,6 +5,25 @@ source "$(dirname "$0")/lib.sh"
 
 STAGES=(fmt clippy doc msrv native wasm package browser)
 
+# Test builds are built once: no incremental cache, and line tables instead of full debug info
+# (backtraces keep their lines). Measured for the native stage alone: target/ 2.8 GB → 0.93 GB,
+# the stage's time unchanged (6 min). Either can be set back from the environment.
+export CARGO_INCREMENTAL="${CARGO_INCREMENTAL:-0}"
+export CARGO_PROFILE_DEV_DEBUG="${CARGO_PROFILE_DEV_DEBUG:-line-tables-only}"
+
+# A full run needs this much free disk where target/ lives (measured: see the report at the end).
+NEEDED_GB=3
+
+disk_report() {
+    local free_gb
+    free_gb=$(df -Pk "$ROOT" | awk 'NR == 2 { printf "%.1f", $4 / 1048576 }')
+    say "free disk: $free_gb GB at $ROOT; target/ holds $(du -sh "$ROOT/target" 2>/dev/null | cut -f1 || echo nothing)"
+    if awk -v f="$free_gb" -v n="$NEEDED_GB" 'BEGIN { exit !(f < n) }'; then
+        printf 'warning: a full run writes about %s GB into target/; with %s GB free it may stop with "No space left on device"\n' \
+            "$NEEDED_GB" "$free_gb" >&2
+    fi
+}
+
 stage_fmt() {
     rust_components
     js_tools
@@ -70,9 +89,11 @@ if [ $# -eq 1 ]; then
     [[ " ${STAGES[*]} " == *" $1 "* ]] || die "unknown stage $1; stages: ${STAGES[*]}"
     "stage_$1"
 else
+    disk_report
     for stage in "${STAGES[@]}"; do
         started_s=$SECONDS
         "stage_$stage"
         say "stage $stage took $((SECONDS - started_s)) s"
     done
+    disk_report
 fi
