@@ -36,6 +36,7 @@ const state = {
   recorder: null,
   recording: false, // a recording is open (started or resumed)
   epochMs: null, // ride time 0, epoch ms
+  zeroMs: null, // ride time 0 on the page clock (performance.now()), ms
   outbox: [], // records not yet sent to the worker
   links: [],
   phoneStops: [],
@@ -96,15 +97,24 @@ function windowStart() {
 }
 
 // -------------------------------------------------------------------- ride clock and records
+/** Seconds since ride time 0 of an event stamped `tMs` on the page clock. The difference is taken
+ * on the page clock: adding the epoch (~1.7e12 ms, a step of 0.24 µs) first would jitter every
+ * sample's time by a fraction of a microsecond, which moves the estimate by ties. */
 function rideTime(tMs) {
-  return (performance.timeOrigin + tMs - state.epochMs) / 1000;
+  return (tMs - state.zeroMs) / 1000;
+}
+
+/** Ride time 0 at `epochMs`, or now. */
+function setRideEpoch(epochMs = null) {
+  state.zeroMs = epochMs == null ? performance.now() : epochMs - performance.timeOrigin;
+  state.epochMs = epochMs ?? performance.timeOrigin + state.zeroMs;
 }
 
 async function ensureRecording() {
   if (state.recording) return;
   if (state.stored) await resumeStored(); // never overwrite a stored recording silently
   if (state.recording) return;
-  state.epochMs = performance.timeOrigin + performance.now();
+  setRideEpoch();
   applyWheelCircumference(); // before any record can reach the worker
   state.recording = true;
   await state.recorder
@@ -815,7 +825,7 @@ async function resumeStored() {
   $("resume").hidden = true;
   setStatus("Restoring the stored recording…");
   const records = await state.recorder.loadAll();
-  state.epochMs = meta.started_epoch_ms;
+  setRideEpoch(meta.started_epoch_ms);
   state.recorder.resume(meta);
   state.recording = true;
   if (meta.wheel_circumference_m) applyWheelCircumference(meta.wheel_circumference_m);
@@ -857,6 +867,7 @@ async function discard({ ask: asking = true } = {}) {
   state.stored = null;
   state.recording = false;
   state.epochMs = null;
+  state.zeroMs = null;
   state.outbox = [];
   state.history = { t: [], rpy: [[], [], []] };
   state.disconnects = [];
