@@ -7,12 +7,13 @@ STAGES=(fmt clippy doc msrv native wasm package browser)
 
 # Test builds are built once: no incremental cache, and line tables instead of full debug info
 # (backtraces keep their lines). Measured for the native stage alone: target/ 2.8 GB → 0.93 GB,
-# the stage's time unchanged (6 min). Either can be set back from the environment.
+# the stage's time unchanged (6 min); a full run on a fresh clone: target/ 4.6 → 2.8 GB, 3.1 GB of
+# free disk used in all. Either can be set back from the environment.
 export CARGO_INCREMENTAL="${CARGO_INCREMENTAL:-0}"
 export CARGO_PROFILE_DEV_DEBUG="${CARGO_PROFILE_DEV_DEBUG:-line-tables-only}"
 
-# A full run needs this much free disk where target/ lives (measured: see the report at the end).
-NEEDED_GB=3
+# A full run needs this much free disk where target/ lives (3.1 GB measured, above, and a margin).
+NEEDED_GB=4
 
 disk_report() {
     local free_gb

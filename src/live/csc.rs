@@ -42,6 +42,13 @@ pub const AMBIGUOUS_AFTER_S_AT_1024: f64 = 60.0;
 /// that the event-time mapping ([`EventClock`]) follows; sensor crystals are specified at 20–50 ppm.
 pub const EVENT_CLOCK_DRIFT_PPM: f64 = 200.0;
 
+/// Receive-time intervals this close to the decay timeout count as reaching it, s. Receive times
+/// are an arbitrary origin (when the page started its ride clock) plus the notification times, so
+/// an interval that is exactly `decay_timeout_s` on the sensor's schedule comes out a few ulps
+/// either side by that origin; without this, whether a slow crank was reported stopped changed
+/// from run to run on the same stream (the live page's browser test, 0.286° or 0.325°).
+const RECEIVE_TIME_TIE_S: f64 = 1e-6;
+
 /// One decoded CSC Measurement.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub struct CscMeasurement {
@@ -295,7 +302,10 @@ impl RevolutionTracker {
     /// new revolution; call it with the current receive time even when no reading arrived.
     pub fn check_decay(&mut self, receive_time_s: f64) -> RevolutionEvent {
         match self.last_progress_receive_s {
-            Some(t) if self.moving && receive_time_s - t >= self.decay_timeout_s => {
+            Some(t)
+                if self.moving
+                    && receive_time_s - t >= self.decay_timeout_s - RECEIVE_TIME_TIE_S =>
+            {
                 self.moving = false;
                 self.forget_spans();
                 RevolutionEvent::Stopped
