@@ -18,9 +18,7 @@ fn variant_ride(name: &str, variant: &str, seed: u64, duration_s: f64) -> Simula
 }
 
 fn estimate(ride: &SimulatedRide) -> Estimate {
-    let mut e = Estimator::new(Settings::default()).expect("defaults");
-    e.update_batch(&ride.samples);
-    e.estimate()
+    estimate_and_events(&ride.samples).0
 }
 
 /// The error against the mounting at the end of the ride (after a remount, the new one).
