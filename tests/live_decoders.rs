@@ -323,6 +323,31 @@ fn revolution_tracker_reports_each_event_kind() {
 }
 
 #[test]
+fn a_stop_is_reported_at_the_timeout_whatever_the_receive_clock_s_origin() {
+    // The same schedule (a revolution at 5 s, a check exactly 3 s later) on receive clocks that
+    // started at many origins, as a page's ride clock does: sums that round either side of 3 s.
+    let mut late = Vec::new();
+    for k in 0..2000 {
+        let origin_s = 2.0 + f64::from(k) * 0.000_1 + 0.000_012_3;
+        let mut t = RevolutionTracker::new(16, 1024.0, 10.0, 3.0);
+        t.update(0, 0, origin_s + 4.0);
+        assert!(matches!(
+            t.update(2, 1024, origin_s + 5.0),
+            RevolutionEvent::Rate { .. }
+        ));
+        if t.check_decay(origin_s + 8.0) != RevolutionEvent::Stopped {
+            late.push(origin_s);
+        }
+    }
+    assert!(
+        late.is_empty(),
+        "{} origins missed the stop, e.g. {:?}",
+        late.len(),
+        &late[..late.len().min(3)]
+    );
+}
+
+#[test]
 fn a_span_with_the_wheel_at_rest_waits_for_the_next_one_and_starts_from_rest() {
     let mut t = RevolutionTracker::new(32, 1024.0, 10.0, 3.0);
     assert_eq!(t.update(0, 0, 0.0), RevolutionEvent::First);
