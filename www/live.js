@@ -98,8 +98,8 @@ function windowStart() {
 
 // -------------------------------------------------------------------- ride clock and records
 /** Seconds since ride time 0 of an event stamped `tMs` on the page clock. The difference is taken
- * on the page clock: adding the epoch (~1.7e12 ms, a step of 0.24 µs) first would jitter every
- * sample's time by a fraction of a microsecond, which moves the estimate by ties. */
+ * on the page clock: adding the epoch (~1.7e12 ms, where a double's step is 0.24 µs) first would
+ * round every time to that step. */
 function rideTime(tMs) {
   return (tMs - state.zeroMs) / 1000;
 }

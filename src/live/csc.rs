@@ -12,8 +12,8 @@
 //! rules, shared with the Cycling Power decoder (whose wheel event time counts 1/2048 s):
 //! - first reading: nothing to compare with, so no rate ([`RevolutionEvent::First`]);
 //! - same event time and count: no new revolution, no new value ([`RevolutionEvent::NoNewRevolution`]);
-//! - after `decay_timeout_s` of receive time without a new revolution the rate is reported as 0
-//!   once ([`RevolutionEvent::Stopped`]);
+//! - after `decay_timeout_s` of receive time (to within 1 µs) without a new revolution the rate
+//!   is reported as 0 once ([`RevolutionEvent::Stopped`]);
 //! - a counter that went down (a sensor reboot) resynchronises and warns ([`RevolutionEvent::CounterReset`]);
 //! - more than 60 s of receive time since the last revolution makes the event-time delta ambiguous
 //!   (it may have wrapped); the tracker resynchronises ([`RevolutionEvent::Resynchronised`]);

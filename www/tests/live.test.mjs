@@ -26,12 +26,10 @@ const CSC_SERVICE = "00001816-0000-1000-8000-00805f9b34fb";
 // Mounting error allowed against the ride's truth once the estimator is in the build, degrees.
 const MOUNTING_TOLERANCE_DEG = 5;
 // The simulated 10-minute ride, live against its file: issue 11's goal is 0.3° and ±1 braking.
-// Measured 0.294–0.295° in four CI runs before the estimator counted whole microseconds from its
-// first sample, 0.325° and 0.286° in the two after (the file's 8 brakings each time): this
-// stream's result varies between runs, by the page's timing of it (not traced; the replay's
-// does not), so the goal holds only to about 0.03° and this guard is set above it
-// (docs/live-page.md).
-const LIVE_VS_FILE_DEG = 0.35;
+// 0.286° (8 brakings against 8) in 16 of 16 runs since a slow crank's stop is decided to within
+// 1 µs of the decay timeout; before, 0.286° in 16 of 28 runs and 0.325° in the others, by the
+// run's ride-clock origin (docs/live-page.md).
+const LIVE_VS_FILE_DEG = 0.3;
 const LIVE_VS_FILE_BRAKINGS = 1;
 
 const shared = sharedBrowserAndWasm();
