@@ -105,18 +105,10 @@ pub(crate) fn resolve(ev: &mut Evidence, ctx: &Context) -> Resolved {
         }
     }
     let mut sol = Solution::default();
-    if let Some(problem) = braking_rigidity(ev, s) {
+    if let Some(problem) = braking_rigidity(ev, s, fit.is_some()) {
         match problem {
             Rigidity::Split(k) => return Resolved::Remounted { keep_from: k },
-            // With the fit over every speed change, brakings that scatter without splitting are
-            // the road's vibration in their short windows, not a loose mount: the fit is the
-            // answer and their disagreement widens its bound, while a mount that moves shows in
-            // the lateral wander and in the fit's conflicts with the brakings. On the accuracy
-            // benchmark (`cargo run --release --example accuracy`, 2026-12-24) this verdict
-            // called 27 rigid rides not rigid (white vibration, rough roads, a rack), and
-            // without it all 104 loose mounts are still `not_calibratable`.
-            Rigidity::NotRigid(reason) if fit.is_none() => sol.not_rigid = Some(reason),
-            Rigidity::NotRigid(_) => {}
+            Rigidity::NotRigid(reason) => sol.not_rigid = Some(reason),
         }
     }
     if ev.accepted_brakings >= s.orientation_min_braking_events as usize {
@@ -181,7 +173,9 @@ enum Rigidity {
     NotRigid(String),
 }
 
-fn braking_rigidity(ev: &Evidence, s: &Settings) -> Option<Rigidity> {
+/// What scattered brakings say of the mount: a remount when they split into two groups, else (only
+/// without the fit, `fit_present` false) a mount that is not rigid; `None` when they agree.
+fn braking_rigidity(ev: &Evidence, s: &Settings, fit_present: bool) -> Option<Rigidity> {
     let f = ev.forward.as_ref()?;
     let total = ev.brakings.len();
     let outliers = total - ev.accepted_brakings;
@@ -191,15 +185,21 @@ fn braking_rigidity(ev: &Evidence, s: &Settings) -> Option<Rigidity> {
     if !(judged && scattered) {
         return None;
     }
-    Some(
-        match braking_split(&ev.brakings, s.braking_outlier_cone_deg) {
-            Some(k) => Rigidity::Split(k),
-            None => Rigidity::NotRigid(format!(
-                "mount not rigid: braking directions disagree by {:.0}°",
-                f.spread_deg
-            )),
-        },
-    )
+    match braking_split(&ev.brakings, s.braking_outlier_cone_deg) {
+        Some(k) => Some(Rigidity::Split(k)),
+        // With the fit over every speed change, brakings that scatter without splitting are the
+        // road's vibration in their short windows, not a loose mount: the fit is the answer and
+        // their disagreement widens its bound, while a mount that moves shows in the lateral
+        // wander and in the fit's conflicts with the brakings. On the accuracy benchmark
+        // (`cargo run --release --example accuracy`, 2026-12-24) this verdict called 27 rigid
+        // rides not rigid (white vibration, rough roads, a rack), and without it all 104 loose
+        // mounts are still `not_calibratable`.
+        None if fit_present => None,
+        None => Some(Rigidity::NotRigid(format!(
+            "mount not rigid: braking directions disagree by {:.0}°",
+            f.spread_deg
+        ))),
+    }
 }
 
 /// The forward axis from the brakings; with the robust method replaced by the fit over every
