@@ -16,7 +16,9 @@
 //! Bluetooth pressure sensor notifies about once a second); `VERBOSE=1` prints every ride's
 //! reasons and events; `JOBS=N` runs N rides at once (default: all cores); `DUMP=rides.csv`
 //! writes one row per ride and method (errors and bounds about each axis, bias error and bound)
-//! for analysis.
+//! for analysis; `SIM='{"scale_error_sigma": 0}'` sets fields of every ride's
+//! `veloframe::sim::Scenario` (its JSON names) to switch one effect off and measure its share of
+//! the error (docs/estimator.md, "Where the error comes from").
 
 use nalgebra::Rotation3;
 use veloframe::estimate::{Estimate, Estimator, Method, Settings, Status};
@@ -274,6 +276,44 @@ type Job = (&'static str, &'static str, Scenario, u64);
 /// variants of one scenario share its seeds: they compare physics models on the same rides.
 const SEED_STRIDE: u64 = 1000;
 
+/// `SIM`: a JSON object of `Scenario` fields set on every ride (e.g. `{"max_grade": 0}`).
+fn sim_overrides() -> Option<serde_json::Map<String, serde_json::Value>> {
+    let text = std::env::var("SIM").ok()?;
+    match serde_json::from_str(&text) {
+        Ok(serde_json::Value::Object(fields)) => Some(fields),
+        _ => stop(&format!(
+            "SIM={text}: expected a JSON object of Scenario fields"
+        )),
+    }
+}
+
+/// `scenario` with the fields of `overrides` set; a name that is not a field, or a value the
+/// field cannot take, stops the run with a message.
+fn overridden(
+    scenario: Scenario,
+    overrides: &serde_json::Map<String, serde_json::Value>,
+) -> Scenario {
+    let mut value = serde_json::to_value(&scenario).expect("a Scenario is JSON");
+    for (field, v) in overrides {
+        match value.get_mut(field) {
+            Some(slot) => *slot = v.clone(),
+            None => stop(&format!("SIM: {field} is not a Scenario field")),
+        }
+    }
+    let scenario: Scenario =
+        serde_json::from_value(value).unwrap_or_else(|e| stop(&format!("SIM: {e}")));
+    if let Err(e) = scenario.validate() {
+        stop(&format!("SIM: {e}"));
+    }
+    scenario
+}
+
+/// Ends the run with a message about its environment (exit code 2).
+fn stop(message: &str) -> ! {
+    eprintln!("accuracy: {message}");
+    std::process::exit(2)
+}
+
 /// `BAROMETER_HZ`: every ride's barometer at this rate instead of the scenario's.
 fn barometer_rate_hz() -> Option<f64> {
     let value = std::env::var("BAROMETER_HZ").ok()?;
@@ -286,6 +326,7 @@ fn barometer_rate_hz() -> Option<f64> {
 fn jobs(seeds: u64) -> Vec<Job> {
     let mut jobs = Vec::new();
     let barometer_rate_hz = barometer_rate_hz();
+    let overrides = sim_overrides();
     let names = Scenario::names().iter().copied().enumerate();
     for (index, name) in names.filter(|(_, n)| filter("ONLY", n)) {
         let first_seed = SEED_STRIDE * index as u64 + 1;
@@ -301,6 +342,9 @@ fn jobs(seeds: u64) -> Vec<Job> {
             };
             if let Some(rate_hz) = barometer_rate_hz {
                 scenario.barometer_rate_hz = rate_hz;
+            }
+            if let Some(fields) = &overrides {
+                scenario = overridden(scenario, fields);
             }
             for seed in first_seed..first_seed + seeds {
                 jobs.push((name, variant.name, scenario.clone(), seed));
