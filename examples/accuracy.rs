@@ -128,15 +128,22 @@ fn short(status: Status) -> &'static str {
 /// Settings for a method: the defaults, overridden by the JSON in the `SETTINGS` environment
 /// variable (for experiments).
 fn settings_for(method: Method) -> Settings {
-    let base = std::env::var("SETTINGS")
-        .ok()
-        .and_then(|json| serde_json::from_str::<Settings>(&json).ok())
-        .unwrap_or_default();
+    let base = match std::env::var("SETTINGS") {
+        Ok(json) => serde_json::from_str::<Settings>(&json)
+            .unwrap_or_else(|e| stop(&format!("SETTINGS={json}: {e}"))),
+        Err(_) => Settings::default(),
+    };
     Settings { method, ..base }
 }
 
+/// An estimator for `method` with `SETTINGS`; stops with the settings' error if they are invalid.
+fn estimator_for(method: Method) -> Estimator {
+    Estimator::new(settings_for(method))
+        .unwrap_or_else(|e| stop(&format!("SETTINGS for the {method:?} method: {e}")))
+}
+
 fn run(method: Method, ride: &veloframe::sim::SimulatedRide) -> (Estimate, Outcome) {
-    let mut e = Estimator::new(settings_for(method)).expect("default settings are valid");
+    let mut e = estimator_for(method);
     e.update_batch(&ride.samples);
     let est = e.estimate();
     if std::env::var_os("VERBOSE").is_some() {
@@ -319,7 +326,9 @@ fn barometer_rate_hz() -> Option<f64> {
     let value = std::env::var("BAROMETER_HZ").ok()?;
     match value.parse::<f64>() {
         Ok(rate_hz) if rate_hz > 0.0 => Some(rate_hz),
-        _ => panic!("BAROMETER_HZ={value}: expected a rate in Hz above 0"),
+        _ => stop(&format!(
+            "BAROMETER_HZ={value}: expected a rate in Hz above 0"
+        )),
     }
 }
 
@@ -506,6 +515,9 @@ fn main() {
          both methods"
     );
     println!("per ride: error° [about bike x y z] ±bound95 bias_g t_orient status");
+    for method in [Method::Robust, Method::Paper] {
+        estimator_for(method);
+    }
     let all = simulate_all(minutes, seeds);
     if let Err(e) = dump(&all) {
         eprintln!("DUMP: {e}");

@@ -150,6 +150,25 @@ fn estimate_on_a_bad_file_fails_with_file_line_and_column() {
 }
 
 #[test]
+fn a_misspelt_setting_is_an_error_with_file_line_and_column_not_ignored() {
+    let settings = scratch("settings.json");
+    std::fs::write(&settings, "{\n  \"min_braking_mps2\": 1.0\n}\n").unwrap();
+    let out = veloframe(&[
+        "estimate",
+        "x.csv",
+        "--json",
+        "--settings",
+        settings.to_str().unwrap(),
+    ]);
+    assert!(!out.status.success());
+    assert!(out.stdout.is_empty());
+    let message = String::from_utf8_lossy(&out.stderr);
+    for part in ["settings.json", "line 2", "min_braking_mps2"] {
+        assert!(message.contains(part), "{part} in {message}");
+    }
+}
+
+#[test]
 fn a_recoverable_problem_is_a_warning_and_the_ride_is_still_estimated() {
     let ride = scratch("warn.csv");
     let mut text =

@@ -135,6 +135,13 @@ fn settings_round_trip_through_js_objects() {
     }
     let bad = JsValue::from_str("not an object");
     assert!(is_js_error(wasm::check_settings(bad).err().unwrap()).0);
+    // A misspelt field is an error that names it, not a setting silently left at its default.
+    let misspelt = JSON::parse(r#"{"min_braking_mps2": 1}"#).unwrap();
+    let (is_error, message) = is_js_error(wasm::check_settings(misspelt).err().unwrap());
+    assert!(
+        is_error && message.contains("min_braking_mps2"),
+        "{message}"
+    );
 }
 
 #[wasm_bindgen_test]

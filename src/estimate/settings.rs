@@ -53,7 +53,7 @@ pub enum ModeChoice {
 
 /// All tunable numbers of the estimator. Defaults are the values in each field's doc.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(default)]
+#[serde(default, deny_unknown_fields)]
 pub struct Settings {
     /// Estimation method. Default `robust`.
     pub method: Method,

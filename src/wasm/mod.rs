@@ -65,7 +65,7 @@ export interface Estimate {
   samples_seen: number;
   [key: string]: unknown;
 }
-/** Estimator settings (`veloframe estimate --settings`); missing fields take their defaults. */
+/** Estimator settings (`veloframe estimate --settings`); missing fields take their defaults, an unknown one is an error. */
 export type Settings = Record<string, unknown>;
 /** A calibration file (`"schema": "veloframe.calibration/1"`, see calibration.schema.json). */
 export interface Calibration {

@@ -55,7 +55,8 @@ pub struct EstimateArgs {
     /// The estimation method: the robust one (default) or the paper's.
     #[arg(long, value_name = "robust|paper", value_parser = parse_method)]
     pub method: Option<Method>,
-    /// Estimator settings as JSON (the fields of `Settings`; missing ones take their defaults).
+    /// Estimator settings as JSON (the fields of `Settings`; missing ones take their defaults, an
+    /// unknown one is an error).
     #[arg(long, value_name = "SETTINGS.json")]
     pub settings: Option<String>,
     /// Write the calibration (`veloframe.calibration/1`) of the ride here (one RIDE only).
