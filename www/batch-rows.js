@@ -7,7 +7,8 @@ import { G_MPS2, NATURAL_ORDER } from "./common.js";
 /**
  * @typedef {"queued"|"reading"|"estimating"|"done"|"error"|"cancelled"} RowState
  * @typedef {{ index: number, ride: import("./rides.js").Ride, state: RowState, readBytes: number,
- *   estimatedFraction: number, info: any, estimate: any, error: string | null, timings: any }} Row
+ *   readFraction: number, estimatedFraction: number, info: any, estimate: any,
+ *   error: string | null, timings: any }} Row
  */
 
 /** Statuses in the order a sort by status puts them (best first). */

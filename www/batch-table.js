@@ -2,15 +2,26 @@
 // The batch table on the page: one row per ride, one header button per column (click sorts by it,
 // again reverses), rows updated in place as results arrive (at most every REDRAW_EVERY_MS), and
 // a click or Enter on a finished row opens that ride's full view.
+//
+// Only the rows in view (and OVERSCAN_ROWS either side) are in the DOM; a spacer row above and
+// below stands for the others, so scrolling is as with every row there. Laying out the rows is
+// what costs: 100 rows took 45–83 ms of style and layout in Chromium on an idle page, one frame of
+// 255–309 ms when a 100-ride folder arrived on a loaded machine (docs/dashboard.md).
 import { COLUMNS, compareRows, orientationBound, rowStatus, allWarnings } from "./batch-rows.js";
 
 /** @typedef {import("./batch-rows.js").Row} Row */
 
 /**
- * Rows changed since the last redraw are written at most this often: each redraw lays the whole
- * table out again, and the page's thread shares the cores with the workers.
+ * Rows changed since the last redraw are written at most this often: each redraw lays the shown
+ * rows out again, and the page's thread shares the cores with the workers.
  */
 export const REDRAW_EVERY_MS = 250;
+
+/** Rows kept in the DOM above and below the ones in view, so a quick scroll meets drawn rows. */
+export const OVERSCAN_ROWS = 10;
+
+/** A row's height, px, until the first drawn row is measured (the stylesheet's usual row). */
+const ESTIMATED_ROW_PX = 29;
 
 /** A number to `digits` decimals, without a "-0" for a small negative value. */
 const fixed = (v, digits) =>
@@ -18,9 +29,41 @@ const fixed = (v, digits) =>
     .toFixed(digits)
     .replace(/^-(0\.?0*)$/, "$1");
 
+/** A row standing for the rows not drawn above or below (hidden from assistive technology). */
+function spacerRow() {
+  const tr = document.createElement("tr");
+  tr.className = "spacer";
+  tr.setAttribute("aria-hidden", "true");
+  const td = document.createElement("td");
+  td.colSpan = COLUMNS.length;
+  tr.append(td);
+  return tr;
+}
+
+/**
+ * Makes `body`'s rows `wanted`, in order, leaving the rows that stay where they are (a row taken
+ * out and put back would lose the keyboard focus, e.g. while the arrow keys scroll the table).
+ * `sizeSpacers` runs after the new rows are in and before the old ones go, so the content is
+ * never shorter than it ends up and the box's scroll position is never clamped on the way.
+ * @param {HTMLTableSectionElement} body @param {HTMLTableRowElement[]} wanted
+ * @param {() => void} sizeSpacers
+ */
+function placeRows(body, wanted, sizeSpacers) {
+  const keep = new Set(wanted);
+  let next = body.firstElementChild;
+  for (const tr of wanted) {
+    while (next && !keep.has(/** @type {HTMLTableRowElement} */ (next)))
+      next = next.nextElementSibling;
+    if (tr === next) next = next.nextElementSibling;
+    else body.insertBefore(tr, next);
+  }
+  sizeSpacers();
+  for (const tr of [...body.rows]) if (!keep.has(tr)) tr.remove();
+}
+
 export class BatchTable {
   /**
-   * @param {HTMLTableElement} table
+   * @param {HTMLTableElement} table (inside its scrolling box, e.g. `.table-wrap`)
    * @param {(row: Row) => void} onOpen
    */
   constructor(table, onOpen) {
@@ -28,18 +71,33 @@ export class BatchTable {
     this.onOpen = onOpen;
     /** @type {Row[]} */
     this.rows = [];
-    /** @type {Map<Row, HTMLTableRowElement>} */
+    /** The rows in the order shown. @type {Row[]} */
+    this.order = [];
+    /** @type {Map<Row, HTMLTableRowElement>} made when first drawn */
     this.trs = new Map();
-    /** @type {Set<Row>} */
-    this.dirty = new Set();
+    /** Rows whose cells are behind their data (changed since drawn, or never drawn). */
+    this.stale = new Set();
     this.sortKey = "";
     this.direction = 1;
     this.frame = 0;
+    this.scrollFrame = 0;
+    // Sizes, px, kept so that drawing never reads the layout (which would force it mid-task):
+    // the box's scroll position (read when it scrolls), a row's and the header's height (measured
+    // in the frame after the first rows are drawn), the most the box shows (its max-height).
+    this.scrollTopPx = 0;
+    this.rowPx = 0;
+    this.headPx = 0;
+    this.maxPx = 0;
+    this.measuring = false;
+    this.spacers = [spacerRow(), spacerRow()];
+    this.view = /** @type {HTMLElement} */ (table.parentElement);
+    this.view.addEventListener("scroll", () => this.scheduleWindow(), { passive: true });
     this.buildHead();
   }
 
   buildHead() {
     const tr = document.createElement("tr");
+    tr.setAttribute("aria-rowindex", "1");
     for (const col of COLUMNS) {
       const th = document.createElement("th");
       th.scope = "col";
@@ -57,13 +115,25 @@ export class BatchTable {
     this.table.tHead?.replaceChildren(tr);
   }
 
-  /** Shows a new set of rows (all queued). @param {Row[]} rows */
+  /** Shows a new set of rows (all queued), scrolled to the top. @param {Row[]} rows */
   show(rows) {
     this.rows = rows;
     this.trs.clear();
-    this.dirty.clear();
-    for (const row of rows) this.trs.set(row, this.makeRow(row));
+    this.stale = new Set(rows);
+    this.table.setAttribute("aria-rowcount", String(rows.length + 1));
+    if (this.scrollTopPx > 0) this.view.scrollTop = 0;
+    this.scrollTopPx = 0;
     this.renderOrder();
+  }
+
+  /** The row's element, made on first use. @param {Row} row */
+  trOf(row) {
+    let tr = this.trs.get(row);
+    if (!tr) {
+      tr = this.makeRow(row);
+      this.trs.set(row, tr);
+    }
+    return tr;
   }
 
   /** @param {Row} row */
@@ -80,15 +150,18 @@ export class BatchTable {
     };
     tr.addEventListener("click", open);
     tr.addEventListener("keydown", (ev) => {
+      const at = this.order.indexOf(row);
+      const to = { ArrowDown: at + 1, ArrowUp: at - 1, Home: 0, End: this.order.length - 1 }[
+        ev.key
+      ];
       if (ev.key === "Enter" || ev.key === " ") {
         ev.preventDefault();
         open();
-      } else if (ev.key === "ArrowDown")
-        /** @type {HTMLElement | null} */ (tr.nextElementSibling)?.focus();
-      else if (ev.key === "ArrowUp")
-        /** @type {HTMLElement | null} */ (tr.previousElementSibling)?.focus();
+      } else if (to !== undefined) {
+        ev.preventDefault();
+        this.focusAt(to);
+      }
     });
-    this.fill(row, tr);
     return tr;
   }
 
@@ -114,21 +187,18 @@ export class BatchTable {
 
   /** Marks a row changed; the table catches up within REDRAW_EVERY_MS. @param {Row} row */
   update(row) {
-    this.dirty.add(row);
+    this.stale.add(row);
     if (!this.frame) {
       this.frame = 1;
       setTimeout(() => requestAnimationFrame(() => this.flush()), REDRAW_EVERY_MS);
     }
   }
 
+  /** Redraws the changed rows now (those in view; the others when they come into view). */
   flush() {
     this.frame = 0;
-    for (const row of this.dirty) {
-      const tr = this.trs.get(row);
-      if (tr) this.fill(row, tr);
-    }
-    this.dirty.clear();
     if (this.sortKey) this.renderOrder();
+    else this.renderWindow();
   }
 
   /** @param {string} key */
@@ -150,9 +220,96 @@ export class BatchTable {
   }
 
   renderOrder() {
+    this.order = this.ordered();
+    this.renderWindow();
+  }
+
+  /** Draws the rows in view at the next frame, where the box has scrolled to by then. */
+  scheduleWindow() {
+    if (!this.scrollFrame)
+      this.scrollFrame = requestAnimationFrame(() => {
+        this.scrollFrame = 0;
+        this.scrollTopPx = this.view.scrollTop;
+        this.renderWindow();
+      });
+  }
+
+  /** Measures a drawn row and the header in the next frame; redraws if the guess was off. */
+  measureSoon() {
+    if (this.measuring) return;
+    this.measuring = true;
+    requestAnimationFrame(() => {
+      this.measuring = false;
+      const tr = this.table.tBodies[0].querySelector("tr:not(.spacer)");
+      const rowPx = tr?.getBoundingClientRect().height ?? 0;
+      if (!rowPx) return;
+      this.headPx = this.table.tHead?.offsetHeight ?? 0;
+      this.rowPx = rowPx;
+      this.renderWindow();
+    });
+  }
+
+  /** The most the box shows, px: its max-height (read once), else the window's height. */
+  viewHeight() {
+    if (!this.maxPx) {
+      const maxPx = parseFloat(getComputedStyle(this.view).maxHeight);
+      this.maxPx = Number.isFinite(maxPx) ? maxPx : window.innerHeight;
+    }
+    return this.maxPx;
+  }
+
+  /** Which positions of `order` are drawn: those in view, OVERSCAN_ROWS either side. */
+  drawnRange() {
+    const rowPx = this.rowPx || ESTIMATED_ROW_PX;
+    const n = this.order.length;
+    const top = Math.floor((this.scrollTopPx - this.headPx) / rowPx);
+    const first = Math.min(n, Math.max(0, top - OVERSCAN_ROWS));
+    const last = Math.min(
+      n,
+      Math.max(0, top) + Math.ceil(this.viewHeight() / rowPx) + OVERSCAN_ROWS,
+    );
+    return [first, Math.max(first, last)];
+  }
+
+  /** Puts the drawn rows (filled if stale) between the two spacers, in order. */
+  renderWindow() {
+    const [first, last] = this.drawnRange();
     const body = this.table.tBodies[0];
-    const trs = this.ordered().map((r) => /** @type {HTMLTableRowElement} */ (this.trs.get(r)));
-    const same = trs.length === body.rows.length && trs.every((tr, i) => body.rows[i] === tr);
-    if (!same) body.replaceChildren(...trs);
+    const trs = [];
+    for (let at = first; at < last; at++) {
+      const row = this.order[at];
+      const tr = this.trOf(row);
+      if (this.stale.delete(row)) this.fill(row, tr);
+      tr.setAttribute("aria-rowindex", String(at + 2));
+      trs.push(tr);
+    }
+    const [above, below] = this.spacers;
+    const wanted = [
+      ...(first > 0 ? [above] : []),
+      ...trs,
+      ...(last < this.order.length ? [below] : []),
+    ];
+    if (!this.rowPx && trs.length) this.measureSoon();
+    placeRows(body, wanted, () => {
+      const rowPx = this.rowPx || ESTIMATED_ROW_PX;
+      above.style.height = `${first * rowPx}px`;
+      below.style.height = `${(this.order.length - last) * rowPx}px`;
+    });
+  }
+
+  /** Scrolls the row at `position` of the shown order into view and focuses it. */
+  focusAt(position) {
+    if (position < 0 || position >= this.order.length) return;
+    const rowPx = this.rowPx || ESTIMATED_ROW_PX;
+    const view = this.view;
+    // In the box's content the rows start below the header, which stays on top (sticky).
+    const top = this.headPx + position * rowPx;
+    const scrollTop = view.scrollTop;
+    if (top < scrollTop + this.headPx) view.scrollTop = top - this.headPx;
+    else if (top + rowPx > scrollTop + view.clientHeight)
+      view.scrollTop = top + rowPx - view.clientHeight;
+    this.scrollTopPx = view.scrollTop;
+    this.renderWindow();
+    this.trOf(this.order[position]).focus({ preventScroll: true });
   }
 }

@@ -15,6 +15,13 @@ export const MAX_WORKERS = 8;
 
 const MB = 1e6;
 
+/**
+ * Rides whose size is read per task while a batch starts: a File's first size read is a round
+ * trip to the browser (0.5–0.9 ms a file in Chromium), so 100 rides in one task held the page's
+ * thread for 55–87 ms.
+ */
+export const SIZES_PER_TASK = 10;
+
 export class Batch {
   /**
    * @param {{ section: HTMLElement, settings: () => object, onOpen: (ride: Ride) => void,
@@ -36,6 +43,8 @@ export class Batch {
     this.pool = null;
     this.workers = 0;
     this.startedAt = 0;
+    /** Rows (from the first) whose ride's size is read; the total shows once all are. */
+    this.sized = 0;
     /** Milliseconds from the drop to the whole table filled and drawn (null while running). */
     this.doneMs = /** @type {number | null} */ (null);
     this.statusFrame = 0;
@@ -58,6 +67,7 @@ export class Batch {
       ride,
       state: "queued",
       readBytes: 0,
+      readFraction: 0,
       estimatedFraction: 0,
       info: null,
       estimate: null,
@@ -71,7 +81,9 @@ export class Batch {
     const pool = new WorkerPool(new URL("./worker.js", import.meta.url), this.workers);
     this.pool = pool;
     const settings = this.settings();
-    await Promise.all(this.rows.map((row) => this.analyse(pool, row, settings)));
+    const analysed = Promise.all(this.rows.map((row) => this.analyse(pool, row, settings)));
+    this.readSizes(pool);
+    await analysed;
     if (this.pool !== pool) return; // cancelled, or a newer batch
     pool.terminate();
     this.pool = null;
@@ -80,6 +92,17 @@ export class Batch {
     this.doneMs = performance.now() - this.startedAt;
     this.setRunning(false);
     this.showStatus();
+  }
+
+  /** Reads the rides' sizes, SIZES_PER_TASK per task, while `pool`'s batch runs. @param {WorkerPool} pool */
+  async readSizes(pool) {
+    this.sized = 0;
+    while (this.pool === pool && this.sized < this.rows.length) {
+      const end = Math.min(this.rows.length, this.sized + SIZES_PER_TASK);
+      for (; this.sized < end; this.sized++) void this.rows[this.sized].ride.bytes;
+      await new Promise((ok) => setTimeout(ok, 0));
+    }
+    this.scheduleStatus();
   }
 
   /** @param {WorkerPool} pool @param {Row} row @param {object} settings */
@@ -95,6 +118,7 @@ export class Batch {
         estimate: msg.estimate,
         timings: msg.timings,
         readBytes: row.ride.bytes,
+        readFraction: 1,
         estimatedFraction: 1,
       });
     } catch (e) {
@@ -103,6 +127,7 @@ export class Batch {
         state: "error",
         error: String(/** @type {any} */ (e)?.message ?? e),
         readBytes: row.ride.bytes,
+        readFraction: 1,
         estimatedFraction: 1,
       });
     }
@@ -115,10 +140,14 @@ export class Batch {
     const before = row.state;
     if (msg.phase === "reading") {
       row.state = "reading";
-      if (msg.unit === "bytes") row.readBytes = msg.done;
+      if (msg.unit === "bytes") {
+        row.readBytes = msg.done;
+        row.readFraction = msg.total > 0 ? msg.done / msg.total : 0;
+      }
     } else if (msg.phase === "estimating") {
       row.state = "estimating";
       row.readBytes = row.ride.bytes;
+      row.readFraction = 1;
       row.estimatedFraction = msg.total > 0 ? msg.done / msg.total : 0;
     }
     if (row.state !== before) this.table.update(row);
@@ -135,19 +164,19 @@ export class Batch {
     }
   }
 
-  /** Bytes read of all, rides finished of all, on the bar and in words. */
+  /** Bytes read of all (once all sizes are read), rides finished of all, on the bar and in words. */
   showStatus() {
     const rows = this.rows;
-    const totalBytes = rows.reduce((n, r) => n + r.ride.bytes, 0);
     const readBytes = rows.reduce((n, r) => n + r.readBytes, 0);
     const finished = rows.filter((r) => ["done", "error"].includes(r.state)).length;
     const failed = rows.filter((r) => r.state === "error").length;
     this.bar.max = Math.max(1, 2 * rows.length);
-    this.bar.value = rows.reduce(
-      (n, r) => n + (r.ride.bytes ? r.readBytes / r.ride.bytes : 1) + r.estimatedFraction,
-      0,
-    );
-    const mb = `${(readBytes / MB).toFixed(1)} of ${(totalBytes / MB).toFixed(1)} MB read`;
+    this.bar.value = rows.reduce((n, r) => n + r.readFraction + r.estimatedFraction, 0);
+    const of =
+      this.sized === rows.length
+        ? ` of ${(rows.reduce((n, r) => n + r.ride.bytes, 0) / MB).toFixed(1)}`
+        : "";
+    const mb = `${(readBytes / MB).toFixed(1)}${of} MB read`;
     const done = `${finished} of ${rows.length} rides analysed${failed ? ` (${failed} could not be read)` : ""}`;
     const cancelled = rows.some((r) => r.state === "cancelled");
     this.status.textContent =

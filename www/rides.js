@@ -7,7 +7,10 @@
 //   together, named after the folder;
 // - every other file is a ride of its own (a ride CSV, a FIT file, the ZIP of a phone export);
 // - hidden files (a name starting with ".", e.g. .DS_Store) are skipped.
-// No file is opened here: rides hold the File objects, which the workers read.
+// No file is opened here: rides hold the File objects, which the workers read. Not even a size is
+// read until asked for (`Ride.bytes`): a File's first size read asks the browser for the file's
+// metadata, 55–87 ms for the 101 files of a folder on an idle page in Chromium, so the batch
+// reads them a few at a time (batch.js) instead of in the task the folder arrives in.
 
 import { NATURAL_ORDER } from "./common.js";
 
@@ -80,20 +83,37 @@ export function groupRides(files) {
   for (const f of sorted) {
     const isPart = /\.csv$/i.test(f.path) && EXPORT_PARTS.has(stem(baseName(f.path)));
     if (!isPart) {
-      rides.push({ name: f.path, files: [f], bytes: f.file.size });
+      rides.push(newRide(f.path, [f]));
       continue;
     }
     const folder = groupFolder(f.path);
     let ride = exports.get(folder);
     if (!ride) {
-      ride = { name: folder ? `${folder}/` : "phone export", files: [], bytes: 0 };
+      ride = newRide(folder ? `${folder}/` : "phone export", []);
       exports.set(folder, ride);
       rides.push(ride);
     }
     ride.files.push(f);
-    ride.bytes += f.file.size;
   }
   return rides;
+}
+
+/**
+ * A ride of `files` (which may still grow while grouping); `bytes`, their total size, is read
+ * from the files when first asked for, then kept.
+ * @param {string} name @param {RideFile[]} files
+ * @returns {Ride}
+ */
+function newRide(name, files) {
+  let bytes = -1;
+  return {
+    name,
+    files,
+    get bytes() {
+      if (bytes < 0) bytes = files.reduce((n, f) => n + f.file.size, 0);
+      return bytes;
+    },
+  };
 }
 
 /** Files from a file input (with or without `webkitdirectory`). */

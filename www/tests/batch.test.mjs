@@ -320,3 +320,97 @@ test("Cancel rides stops the batch: unfinished rows say cancelled, and the next 
   assert.deepEqual(page.problems, []);
   await page.context().close();
 });
+
+test("a long table draws only the rows in view: scrolling, the keyboard, sorting and updates reach every row", async () => {
+  const page = await openPage(env.browser, `${env.url}?demo=0`);
+  await settled(page);
+  const count = 500;
+  // The table alone, with queued rows (a folder of 500 rides would take minutes).
+  await page.evaluate((count) => {
+    const b = window.veloframe.batch;
+    b.rows = Array.from({ length: count }, (_, index) => ({
+      index,
+      ride: { name: `big/ride-${String(index).padStart(3, "0")}.csv`, files: [], bytes: 1e6 },
+      state: "queued",
+      readBytes: 0,
+      estimatedFraction: 0,
+      info: null,
+      estimate: null,
+      error: null,
+      timings: null,
+    }));
+    b.section.hidden = false;
+    b.table.show(b.rows);
+  }, count);
+  const frames = () =>
+    page.evaluate(
+      () => new Promise((ok) => requestAnimationFrame(() => requestAnimationFrame(ok))),
+    );
+  const drawn = () =>
+    page.evaluate(() =>
+      [...document.querySelectorAll("#batch-table tbody tr:not(.spacer)")].map((tr) => ({
+        name: tr.cells[0].textContent,
+        status: tr.cells[1].textContent,
+        at: Number(tr.getAttribute("aria-rowindex")),
+      })),
+    );
+  await frames();
+  let rows = await drawn();
+  assert.ok(rows.length >= 15 && rows.length <= 60, `${rows.length} rows drawn`);
+  assert.deepEqual(rows.slice(0, 2), [
+    { name: "big/ride-000.csv", status: "queued", at: 2 },
+    { name: "big/ride-001.csv", status: "queued", at: 3 },
+  ]);
+  const box = await page.evaluate(() => {
+    const t = document.getElementById("batch-table");
+    const row = t.tBodies[0].rows[0].getBoundingClientRect().height;
+    return {
+      row,
+      body: t.tBodies[0].getBoundingClientRect().height,
+      count: t.getAttribute("aria-rowcount"),
+    };
+  });
+  assert.equal(box.count, String(count + 1));
+  assert.ok(Math.abs(box.body - count * box.row) < 2 * box.row, JSON.stringify(box));
+  // Scrolled to the bottom: the last rows are drawn where they belong.
+  await page.evaluate(() => {
+    const view = document.querySelector("#batch .table-wrap");
+    view.scrollTop = view.scrollHeight;
+  });
+  await frames();
+  rows = await drawn();
+  assert.deepEqual(rows.at(-1), { name: "big/ride-499.csv", status: "queued", at: count + 1 });
+  assert.ok(rows.length <= 60, `${rows.length} rows drawn`);
+  // A row changed out of view shows its new state once it is drawn.
+  await page.evaluate(() => {
+    const b = window.veloframe.batch;
+    b.rows[0].state = "cancelled";
+    b.table.update(b.rows[0]);
+    b.table.flush();
+  });
+  // The keyboard walks past the drawn rows: Home, ArrowDown, End, ArrowUp.
+  await page.locator("#batch-table tbody tr:not(.spacer)").last().focus();
+  const focused = () => page.evaluate(() => document.activeElement?.cells?.[0]?.textContent);
+  await page.keyboard.press("Home");
+  assert.equal(await focused(), "big/ride-000.csv");
+  rows = await drawn();
+  assert.equal(rows[0].status, "cancelled");
+  for (let i = 0; i < 40; i++) await page.keyboard.press("ArrowDown");
+  assert.equal(await focused(), "big/ride-040.csv");
+  await page.keyboard.press("End");
+  assert.equal(await focused(), "big/ride-499.csv");
+  await page.keyboard.press("ArrowUp");
+  assert.equal(await focused(), "big/ride-498.csv");
+  // Sorting reorders all rows, not only the drawn ones.
+  await page.locator('#batch-table th[data-key="ride"] button').click();
+  await page.locator('#batch-table th[data-key="ride"] button').click();
+  await page.evaluate(() => (document.querySelector("#batch .table-wrap").scrollTop = 0));
+  await frames();
+  rows = await drawn();
+  assert.deepEqual(
+    rows.slice(0, 2).map((r) => r.name),
+    ["big/ride-499.csv", "big/ride-498.csv"],
+  );
+  assert.deepEqual(page.problems, []);
+  await page.context().close();
+});

@@ -52,6 +52,24 @@ try {
       new PerformanceObserver((l) => {
         for (const t of l.getEntries()) window.longTasks.push(t.duration);
       }).observe({ type: "longtask" });
+      // Where the page thread's long frames went (Long Animation Frames API): scripts by what
+      // invoked them, and style and layout.
+      window.longFrames = [];
+      new PerformanceObserver((l) => {
+        for (const f of l.getEntries()) {
+          const layoutMs = f.styleAndLayoutStart
+            ? f.startTime + f.duration - f.styleAndLayoutStart
+            : 0;
+          window.longFrames.push({
+            ms: f.duration,
+            layoutMs,
+            scripts: f.scripts.map((s) => ({
+              what: `${s.invoker || s.name} ${s.sourceFunctionName || ""}`.trim(),
+              ms: s.duration,
+            })),
+          });
+        }
+      }).observe({ type: "long-animation-frame" });
     });
     const load = loadavg()[0];
     const meter = new CpuMeter();
@@ -72,6 +90,7 @@ try {
         read: sum("read_ms"),
         estimate: sum("estimate_ms"),
         longTasks: window.longTasks,
+        longFrames: window.longFrames,
       };
     });
     clearInterval(sampler);
@@ -86,6 +105,17 @@ try {
         `load ${per(r.load)}, read ${per(r.read)}, estimate ${per(r.estimate)}; page thread: ` +
         `${r.longTasks.length} tasks over 50 ms, longest ${Math.round(Math.max(0, ...r.longTasks))} ms`,
     );
+    const frames = [...r.longFrames].sort((a, b) => b.ms - a.ms).slice(0, 3);
+    for (const f of frames) {
+      const scripts = f.scripts
+        .sort((a, b) => b.ms - a.ms)
+        .slice(0, 3)
+        .map((s) => `${s.what} ${Math.round(s.ms)} ms`)
+        .join("; ");
+      console.log(
+        `  long frame ${Math.round(f.ms)} ms: style and layout ${Math.round(f.layoutMs)} ms; scripts: ${scripts || "none"}`,
+      );
+    }
     await page.context().close();
   }
 } finally {

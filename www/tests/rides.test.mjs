@@ -59,6 +59,36 @@ test("a folder: one ride per plain file, one per phone-export subfolder (with it
   assert.equal(rides[3].bytes, 30);
 });
 
+test("grouping reads no file's size; a ride's bytes reads each of its files' size once", () => {
+  let reads = 0;
+  const counted = (path, size) => ({
+    path,
+    file: {
+      name: path,
+      get size() {
+        reads++;
+        return size;
+      },
+    },
+  });
+  const rides = groupRides([
+    counted("run/Accelerometer.csv", 100),
+    counted("run/Gyroscope.csv", 50),
+    counted("ride.csv", 7),
+  ]);
+  assert.equal(reads, 0, "grouping read a size");
+  assert.deepEqual(
+    rides.map((r) => r.bytes),
+    [7, 150],
+  );
+  assert.equal(reads, 3);
+  assert.deepEqual(
+    rides.map((r) => r.bytes),
+    [7, 150],
+  );
+  assert.equal(reads, 3, "the sizes are read once");
+});
+
 test("a part name that is not a CSV (accelerometer.fit) is a ride of its own", () => {
   assert.deepEqual(names(groupRides([file("accelerometer.fit"), file("Gyroscope.csv")])), [
     ["accelerometer.fit", ["accelerometer.fit"]],
