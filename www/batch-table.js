@@ -92,6 +92,7 @@ export class BatchTable {
     this.spacers = [spacerRow(), spacerRow()];
     this.view = /** @type {HTMLElement} */ (table.parentElement);
     this.view.addEventListener("scroll", () => this.scheduleWindow(), { passive: true });
+    window.addEventListener("resize", () => this.measureSoon());
     this.buildHead();
   }
 
@@ -230,23 +231,32 @@ export class BatchTable {
       this.scrollFrame = requestAnimationFrame(() => {
         this.scrollFrame = 0;
         this.scrollTopPx = this.view.scrollTop;
+        this.measure(); // the layout is up to date after reading scrollTop: no extra cost
         this.renderWindow();
       });
   }
 
-  /** Measures a drawn row and the header in the next frame; redraws if the guess was off. */
+  /**
+   * Measures a drawn row and the header in the next frame (the first rows drawn, a zoom or a new
+   * font can change them) and draws again with those sizes.
+   */
   measureSoon() {
     if (this.measuring) return;
     this.measuring = true;
     requestAnimationFrame(() => {
       this.measuring = false;
-      const tr = this.table.tBodies[0].querySelector("tr:not(.spacer)");
-      const rowPx = tr?.getBoundingClientRect().height ?? 0;
-      if (!rowPx) return;
-      this.headPx = this.table.tHead?.offsetHeight ?? 0;
-      this.rowPx = rowPx;
-      this.renderWindow();
+      if (this.measure()) this.renderWindow();
     });
+  }
+
+  /** Reads a drawn row's and the header's height, px; whether a row was there to measure. */
+  measure() {
+    const tr = this.table.tBodies[0].querySelector("tr:not(.spacer)");
+    const rowPx = tr?.getBoundingClientRect().height ?? 0;
+    if (!rowPx) return false;
+    this.rowPx = rowPx;
+    this.headPx = this.table.tHead?.offsetHeight ?? 0;
+    return true;
   }
 
   /** The most the box shows, px: its max-height (read once), else the window's height. */

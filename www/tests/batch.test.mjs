@@ -401,6 +401,30 @@ test("a long table draws only the rows in view: scrolling, the keyboard, sorting
   assert.equal(await focused(), "big/ride-499.csv");
   await page.keyboard.press("ArrowUp");
   assert.equal(await focused(), "big/ride-498.csv");
+  // Shorter rows (a smaller font): the table measures them again, and wherever the box is
+  // scrolled to, what shows in it are drawn rows, not a spacer's blank (with the old height the
+  // drawn rows would end above the box's bottom).
+  await page.evaluate(() => {
+    document.getElementById("batch-table").style.fontSize = "0.45rem";
+    window.dispatchEvent(new Event("resize"));
+  });
+  await frames();
+  for (const at of [0.25, 0.5, 0.9]) {
+    const seen = await page.evaluate(async (at) => {
+      const view = document.querySelector("#batch .table-wrap");
+      view.scrollTop = at * (view.scrollHeight - view.clientHeight);
+      await new Promise((ok) => requestAnimationFrame(() => requestAnimationFrame(ok)));
+      const box = view.getBoundingClientRect();
+      return [0.3, 0.6, 0.95].map((y) => {
+        const tr = document
+          .elementFromPoint(box.left + 30, box.top + y * box.height)
+          ?.closest("tr");
+        return tr ? tr.className || "row" : "nothing";
+      });
+    }, at);
+    assert.deepEqual(seen, ["row", "row", "row"], `scrolled to ${at} of the table`);
+  }
+  await page.evaluate(() => (document.getElementById("batch-table").style.fontSize = ""));
   // Sorting reorders all rows, not only the drawn ones.
   await page.locator('#batch-table th[data-key="ride"] button').click();
   await page.locator('#batch-table th[data-key="ride"] button').click();
