@@ -61,6 +61,20 @@ function placeRows(body, wanted, sizeSpacers) {
   for (const tr of [...body.rows]) if (!keep.has(tr)) tr.remove();
 }
 
+/**
+ * Whether the keyboard focus is on one of `body`'s rows that `wanted` leaves out: then the
+ * scrolling box takes it, so the keys keep scrolling the table instead of the page.
+ * @param {HTMLTableSectionElement} body @param {HTMLTableRowElement[]} wanted
+ */
+function focusLeaves(body, wanted) {
+  const active = document.activeElement;
+  return (
+    active instanceof HTMLTableRowElement &&
+    active.parentElement === body &&
+    !wanted.includes(active)
+  );
+}
+
 export class BatchTable {
   /**
    * @param {HTMLTableElement} table (inside its scrolling box, e.g. `.table-wrap`)
@@ -152,9 +166,19 @@ export class BatchTable {
     tr.addEventListener("click", open);
     tr.addEventListener("keydown", (ev) => {
       const at = this.order.indexOf(row);
-      const to = { ArrowDown: at + 1, ArrowUp: at - 1, Home: 0, End: this.order.length - 1 }[
-        ev.key
-      ];
+      const page = Math.max(
+        1,
+        Math.floor(this.view.clientHeight / (this.rowPx || ESTIMATED_ROW_PX)) - 1,
+      );
+      const last = this.order.length - 1;
+      const to = {
+        ArrowDown: at + 1,
+        ArrowUp: at - 1,
+        PageDown: Math.min(last, at + page),
+        PageUp: Math.max(0, at - page),
+        Home: 0,
+        End: last,
+      }[ev.key];
       if (ev.key === "Enter" || ev.key === " ") {
         ev.preventDefault();
         open();
@@ -300,6 +324,7 @@ export class BatchTable {
       ...(last < this.order.length ? [below] : []),
     ];
     if (!this.rowPx && trs.length) this.measureSoon();
+    if (focusLeaves(body, wanted)) this.view.focus({ preventScroll: true });
     placeRows(body, wanted, () => {
       const rowPx = this.rowPx || ESTIMATED_ROW_PX;
       above.style.height = `${first * rowPx}px`;

@@ -401,6 +401,17 @@ test("a long table draws only the rows in view: scrolling, the keyboard, sorting
   assert.equal(await focused(), "big/ride-499.csv");
   await page.keyboard.press("ArrowUp");
   assert.equal(await focused(), "big/ride-498.csv");
+  // A page of rows at a time; the focus stays on a drawn row.
+  await page.keyboard.press("PageUp");
+  const up = Number((await focused())?.match(/ride-(\d+)/)?.[1]);
+  assert.ok(up >= 498 - 20 && up <= 498 - 5, `PageUp from row 498 went to ${up}`);
+  await page.keyboard.press("PageDown");
+  assert.equal(await focused(), "big/ride-498.csv");
+  // Scrolled away from the focused row (the wheel, the scroll bar): the box takes the focus, so
+  // the keys still scroll the table, not the page.
+  await page.evaluate(() => (document.querySelector("#batch .table-wrap").scrollTop = 0));
+  await frames();
+  assert.equal(await page.evaluate(() => document.activeElement?.className), "table-wrap");
   // Shorter rows (a smaller font): the table measures them again, and wherever the box is
   // scrolled to, what shows in it are drawn rows, not a spacer's blank (with the old height the
   // drawn rows would end above the box's bottom).
