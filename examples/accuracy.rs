@@ -515,6 +515,7 @@ fn main() {
          both methods"
     );
     println!("per ride: error° [about bike x y z] ±bound95 bias_g t_orient status");
+    // Bad SETTINGS stop the run here, before minutes of simulating.
     for method in [Method::Robust, Method::Paper] {
         estimator_for(method);
     }

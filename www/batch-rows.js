@@ -24,6 +24,26 @@ const STATUS_ORDER = [
   "queued",
 ];
 
+/**
+ * A ride's row before its worker has answered (batch.js makes every row with it).
+ * @param {number} index @param {import("./rides.js").Ride} ride
+ * @returns {Row}
+ */
+export function queuedRow(index, ride) {
+  return {
+    index,
+    ride,
+    state: "queued",
+    readBytes: 0,
+    readFraction: 0,
+    estimatedFraction: 0,
+    info: null,
+    estimate: null,
+    error: null,
+    timings: null,
+  };
+}
+
 /** The status word of a row: the estimator's status once done, else where the row is. */
 export function rowStatus(row) {
   return row.state === "done" ? row.estimate.status : row.state;

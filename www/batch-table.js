@@ -166,10 +166,7 @@ export class BatchTable {
     tr.addEventListener("click", open);
     tr.addEventListener("keydown", (ev) => {
       const at = this.order.indexOf(row);
-      const page = Math.max(
-        1,
-        Math.floor(this.view.clientHeight / (this.rowPx || ESTIMATED_ROW_PX)) - 1,
-      );
+      const page = Math.max(1, Math.floor(this.view.clientHeight / this.rowHeight()) - 1);
       const last = this.order.length - 1;
       const to = {
         ArrowDown: at + 1,
@@ -283,6 +280,11 @@ export class BatchTable {
     return true;
   }
 
+  /** A row's height, px: as measured, else the stylesheet's usual row. */
+  rowHeight() {
+    return this.rowPx || ESTIMATED_ROW_PX;
+  }
+
   /** The most the box shows, px: its max-height (read once), else the window's height. */
   viewHeight() {
     if (!this.maxPx) {
@@ -294,7 +296,7 @@ export class BatchTable {
 
   /** Which positions of `order` are drawn: those in view, OVERSCAN_ROWS either side. */
   drawnRange() {
-    const rowPx = this.rowPx || ESTIMATED_ROW_PX;
+    const rowPx = this.rowHeight();
     const n = this.order.length;
     const top = Math.floor((this.scrollTopPx - this.headPx) / rowPx);
     const first = Math.min(n, Math.max(0, top - OVERSCAN_ROWS));
@@ -326,7 +328,7 @@ export class BatchTable {
     if (!this.rowPx && trs.length) this.measureSoon();
     if (focusLeaves(body, wanted)) this.view.focus({ preventScroll: true });
     placeRows(body, wanted, () => {
-      const rowPx = this.rowPx || ESTIMATED_ROW_PX;
+      const rowPx = this.rowHeight();
       above.style.height = `${first * rowPx}px`;
       below.style.height = `${(this.order.length - last) * rowPx}px`;
     });
@@ -335,7 +337,7 @@ export class BatchTable {
   /** Scrolls the row at `position` of the shown order into view and focuses it. */
   focusAt(position) {
     if (position < 0 || position >= this.order.length) return;
-    const rowPx = this.rowPx || ESTIMATED_ROW_PX;
+    const rowPx = this.rowHeight();
     const view = this.view;
     // In the box's content the rows start below the header, which stays on top (sticky).
     const top = this.headPx + position * rowPx;

@@ -5,7 +5,7 @@
 // or JSON. The page's own worker (the single-ride view) is not used here.
 import { WorkerPool } from "./pool.js";
 import { BatchTable, REDRAW_EVERY_MS } from "./batch-table.js";
-import { rowsCsv, rowsJson } from "./batch-rows.js";
+import { queuedRow, rowsCsv, rowsJson } from "./batch-rows.js";
 
 /** At most this many workers, whatever the core count (each holds one ride in memory). */
 export const MAX_WORKERS = 8;
@@ -62,18 +62,7 @@ export class Batch {
     this.cancel();
     this.startedAt = startedAt;
     this.doneMs = null;
-    this.rows = rides.map((ride, index) => ({
-      index,
-      ride,
-      state: "queued",
-      readBytes: 0,
-      readFraction: 0,
-      estimatedFraction: 0,
-      info: null,
-      estimate: null,
-      error: null,
-      timings: null,
-    }));
+    this.rows = rides.map((ride, index) => queuedRow(index, ride));
     this.section.hidden = false;
     this.table.show(this.rows);
     this.setRunning(true);

@@ -326,19 +326,16 @@ test("a long table draws only the rows in view: scrolling, the keyboard, sorting
   await settled(page);
   const count = 500;
   // The table alone, with queued rows (a folder of 500 rides would take minutes).
-  await page.evaluate((count) => {
+  await page.evaluate(async (count) => {
+    const { queuedRow } = await import("./batch-rows.js");
     const b = window.veloframe.batch;
-    b.rows = Array.from({ length: count }, (_, index) => ({
-      index,
-      ride: { name: `big/ride-${String(index).padStart(3, "0")}.csv`, files: [], bytes: 1e6 },
-      state: "queued",
-      readBytes: 0,
-      estimatedFraction: 0,
-      info: null,
-      estimate: null,
-      error: null,
-      timings: null,
-    }));
+    b.rows = Array.from({ length: count }, (_, index) =>
+      queuedRow(index, {
+        name: `big/ride-${String(index).padStart(3, "0")}.csv`,
+        files: [],
+        bytes: 1e6,
+      }),
+    );
     b.section.hidden = false;
     b.table.show(b.rows);
   }, count);

@@ -3,7 +3,7 @@
 import { test } from "node:test";
 import assert from "node:assert/strict";
 import { groupRides } from "../rides.js";
-import { compareRows, rowsCsv, rowsJson, orientationBound } from "../batch-rows.js";
+import { compareRows, rowsCsv, rowsJson, orientationBound, queuedRow } from "../batch-rows.js";
 
 const file = (path, size = 10) => ({
   file: new File([new Uint8Array(size)], path.split("/").at(-1)),
@@ -99,13 +99,11 @@ test("a part name that is not a CSV (accelerometer.fit) is a ride of its own", (
 // Rows as batch.js makes them.
 const ride = (name) => ({ name, files: [{ path: name }], bytes: 1 });
 const done = (index, name, estimate, warnings = []) => ({
-  index,
-  ride: ride(name),
+  ...queuedRow(index, ride(name)),
   state: "done",
   readBytes: 1,
+  readFraction: 1,
   estimatedFraction: 1,
-  error: null,
-  timings: null,
   info: { source_name: name, format: "canonical_csv", samples: 1000, duration_s: 9.99, warnings },
   estimate,
 });
